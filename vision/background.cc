@@ -64,12 +64,16 @@ double median_of(std::vector<float>& samples) {
 CellStatistics clipped_statistics(std::vector<float>& samples, const BackgroundOptions& options) {
   CellStatistics out;
   if (samples.size() < 4) return out;
-  double centre = median_of(samples);
-  std::vector<float> deviations(samples.size());
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    deviations[i] = static_cast<float>(std::fabs(samples[i] - centre));
-  }
-  double scale = 1.4826 * median_of(deviations);
+  // The robust start (median, MAD) from at most 256 evenly spread samples: it only has to
+  // put the first clip in the right place, the clipped passes below use every sample, and
+  // the two selections of all 1024 samples were most of the background's cost.
+  const std::size_t step = std::max<std::size_t>(1, samples.size() / 256);
+  std::vector<float> start;
+  start.reserve(samples.size() / step + 1);
+  for (std::size_t i = 0; i < samples.size(); i += step) start.push_back(samples[i]);
+  double centre = median_of(start);
+  for (float& x : start) x = static_cast<float>(std::fabs(x - centre));
+  double scale = 1.4826 * median_of(start);
   const double truncation = std::sqrt(truncated_variance(options.clip_sigma));
   double mean = centre, std_dev = 0;
   for (int iteration = 0; iteration < std::max(1, options.clip_iterations); ++iteration) {
@@ -138,63 +142,65 @@ std::vector<double> cell_centres(int length, int cell) {
   return centres;
 }
 
-// Bilinear interpolation between cell centres, constant beyond the outer centres.
-cv::Mat interpolate_grid(const cv::Mat& grid, int width, int height, int cell) {
-  const std::vector<double> xs = cell_centres(width, cell);
-  const std::vector<double> ys = cell_centres(height, cell);
-  auto weights = [](const std::vector<double>& centres, int length, std::vector<int>& index,
-                    std::vector<float>& fraction) {
-    index.resize(static_cast<std::size_t>(length));
-    fraction.resize(static_cast<std::size_t>(length));
-    std::size_t i = 0;
-    for (int x = 0; x < length; ++x) {
-      while (i + 1 < centres.size() && centres[i + 1] <= x) ++i;
-      // Beyond the outer centres the nearest two cells extrapolate linearly (half a cell
-      // at most), so a gradient reaches the image border.
-      if (centres.size() == 1) {
-        index[static_cast<std::size_t>(x)] = 0;
-        fraction[static_cast<std::size_t>(x)] = 0;
-      } else if (x <= centres.front()) {
-        index[static_cast<std::size_t>(x)] = 0;
-        fraction[static_cast<std::size_t>(x)] =
-            static_cast<float>((x - centres[0]) / (centres[1] - centres[0]));
-      } else if (i + 1 >= centres.size()) {
-        const std::size_t last = centres.size() - 2;
-        index[static_cast<std::size_t>(x)] = static_cast<int>(last);
-        fraction[static_cast<std::size_t>(x)] =
-            static_cast<float>((x - centres[last]) / (centres[last + 1] - centres[last]));
-      } else {
-        index[static_cast<std::size_t>(x)] = static_cast<int>(i);
-        fraction[static_cast<std::size_t>(x)] =
-            static_cast<float>((x - centres[i]) / (centres[i + 1] - centres[i]));
-      }
-    }
-  };
-  std::vector<int> ix, iy;
-  std::vector<float> fx, fy;
-  weights(xs, width, ix, fx);
-  weights(ys, height, iy, fy);
-  const int last_col = grid.cols - 1;
-  const int last_row = grid.rows - 1;
-  cv::Mat out(height, width, CV_32F);
-  std::vector<float> row_values(static_cast<std::size_t>(grid.cols));
-  for (int y = 0; y < height; ++y) {
-    const int r0 = iy[static_cast<std::size_t>(y)];
-    const int r1 = std::min(last_row, r0 + 1);
-    const float t = fy[static_cast<std::size_t>(y)];
-    for (int c = 0; c < grid.cols; ++c) {
-      row_values[static_cast<std::size_t>(c)] =
-          (1 - t) * grid.at<float>(r0, c) + t * grid.at<float>(r1, c);
-    }
-    float* dst = out.ptr<float>(y);
-    for (int x = 0; x < width; ++x) {
-      const int c0 = ix[static_cast<std::size_t>(x)];
-      const int c1 = std::min(last_col, c0 + 1);
-      const float s = fx[static_cast<std::size_t>(x)];
-      dst[x] = (1 - s) * row_values[static_cast<std::size_t>(c0)] +
-               s * row_values[static_cast<std::size_t>(c1)];
-    }
+// Per pixel along one axis: the lower of the two cell centres it is interpolated between
+// and the weight of the upper one. Beyond the outer centres the nearest two cells
+// extrapolate linearly (half a cell at most), so a gradient reaches the image border.
+void axis_weights(int length, int cell, std::vector<int>& index, std::vector<float>& fraction) {
+  const std::vector<double> centres = cell_centres(length, cell);
+  index.assign(static_cast<std::size_t>(length), 0);
+  fraction.assign(static_cast<std::size_t>(length), 0.0f);
+  if (centres.size() < 2) return;
+  const std::size_t last = centres.size() - 2;
+  std::size_t i = 0;
+  for (int x = 0; x < length; ++x) {
+    while (i < last && centres[i + 1] <= x) ++i;
+    const auto k = static_cast<std::size_t>(x);
+    index[k] = static_cast<int>(i);
+    fraction[k] = static_cast<float>((x - centres[i]) / (centres[i + 1] - centres[i]));
   }
+}
+
+// One image row of a grid's bilinear interpolation.
+void grid_row(const Background& background, const cv::Mat& grid, int y, float* out) {
+  const auto ky = static_cast<std::size_t>(y);
+  const int r0 = background.row_cell[ky];
+  const int r1 = std::min(grid.rows - 1, r0 + 1);
+  const float t = background.row_weight[ky];
+  const float* g0 = grid.ptr<float>(r0);
+  const float* g1 = grid.ptr<float>(r1);
+  // The row of cell values first (a few dozen), then the columns.
+  float cells[4096];
+  std::vector<float> many;
+  float* row = cells;
+  if (grid.cols > 4096) {
+    many.resize(static_cast<std::size_t>(grid.cols));
+    row = many.data();
+  }
+  for (int c = 0; c < grid.cols; ++c) row[c] = (1 - t) * g0[c] + t * g1[c];
+  const int last_col = grid.cols - 1;
+  const int width = background.image_size.width;
+  for (int x = 0; x < width; ++x) {
+    const auto kx = static_cast<std::size_t>(x);
+    const int c0 = background.column_cell[kx];
+    const int c1 = std::min(last_col, c0 + 1);
+    const float s = background.column_weight[kx];
+    out[x] = (1 - s) * row[c0] + s * row[c1];
+  }
+}
+
+float grid_at(const Background& background, const cv::Mat& grid, int x, int y) {
+  const auto kx = static_cast<std::size_t>(x), ky = static_cast<std::size_t>(y);
+  const int r0 = background.row_cell[ky], c0 = background.column_cell[kx];
+  const int r1 = std::min(grid.rows - 1, r0 + 1), c1 = std::min(grid.cols - 1, c0 + 1);
+  const float t = background.row_weight[ky], s = background.column_weight[kx];
+  const float top = (1 - s) * grid.at<float>(r0, c0) + s * grid.at<float>(r0, c1);
+  const float bottom = (1 - s) * grid.at<float>(r1, c0) + s * grid.at<float>(r1, c1);
+  return (1 - t) * top + t * bottom;
+}
+
+cv::Mat grid_map(const Background& background, const cv::Mat& grid) {
+  cv::Mat out(background.image_size, CV_32F);
+  for (int y = 0; y < out.rows; ++y) grid_row(background, grid, y, out.ptr<float>(y));
   return out;
 }
 
@@ -370,11 +376,32 @@ Background estimate_background(const cv::Mat& values, const cv::Mat& excluded,
   Background out;
   out.level_grid = level_grid;
   out.noise_grid = noise_grid;
-  out.level = interpolate_grid(level_grid, values.cols, values.rows, cell);
-  out.noise = interpolate_grid(noise_grid, values.cols, values.rows, cell);
+  out.cell_px = cell;
+  out.image_size = values.size();
+  axis_weights(values.cols, cell, out.column_cell, out.column_weight);
+  axis_weights(values.rows, cell, out.row_cell, out.row_weight);
   out.median_level = grid_median(level_grid);
   out.median_noise = grid_median(noise_grid);
   return out;
+}
+
+float level_at(const Background& background, int x, int y) {
+  return grid_at(background, background.level_grid, x, y);
+}
+float noise_at(const Background& background, int x, int y) {
+  return grid_at(background, background.noise_grid, x, y);
+}
+void level_row(const Background& background, int y, float* out) {
+  grid_row(background, background.level_grid, y, out);
+}
+void noise_row(const Background& background, int y, float* out) {
+  grid_row(background, background.noise_grid, y, out);
+}
+cv::Mat level_map(const Background& background) {
+  return grid_map(background, background.level_grid);
+}
+cv::Mat noise_map(const Background& background) {
+  return grid_map(background, background.noise_grid);
 }
 
 }  // namespace facetlab::vision

@@ -58,16 +58,31 @@ struct BackgroundOptions {
   double noise_floor = 0.05;
 };
 
-// The smooth background and the per-pixel noise of the background alone (read noise plus
-// the photon noise of the glow), both CV_32F at full resolution.
+// The smooth background and the noise of the background alone (read noise plus the
+// photon noise of the glow), kept at grid resolution and interpolated on demand: two
+// full-resolution float maps of a 12-Mpx photo would be 96 MB written and read once.
 struct Background {
-  cv::Mat level;
-  cv::Mat noise;
-  cv::Mat level_grid;  // the cell values the maps interpolate (rows x cols of cells)
+  cv::Mat level_grid;  // CV_32F: the cell values the maps interpolate (rows x cols of cells)
   cv::Mat noise_grid;
+  int cell_px = 64;
+  cv::Size image_size;
   double median_level = 0;
   double median_noise = 0;
+  // Per image column / row: the lower grid cell of the bilinear interpolation and the
+  // weight of the upper one (linear extrapolation beyond the outer cell centres).
+  std::vector<int> column_cell, row_cell;
+  std::vector<float> column_weight, row_weight;
 };
+
+// The interpolated level / noise at pixel (x, y) (inside the image).
+float level_at(const Background& background, int x, int y);
+float noise_at(const Background& background, int x, int y);
+// One image row of the level / noise (image_size.width values).
+void level_row(const Background& background, int y, float* out);
+void noise_row(const Background& background, int y, float* out);
+// Full-resolution maps (CV_32F), for tests and inspection.
+cv::Mat level_map(const Background& background);
+cv::Mat noise_map(const Background& background);
 
 // Robust background: per cell, the pixels not excluded (non-zero = excluded: traces,
 // saturated pixels, the laser hole, the caller's mask) are sigma-clipped around their
@@ -76,6 +91,7 @@ struct Background {
 // (a median and a MAD of integer codes would be quantised). Cells that stand out from
 // their 3x3 neighbourhood (a trace too large to mask) take its median; the grid is then
 // interpolated bilinearly between cell centres (extrapolated linearly at the borders).
+// Only the sampling lattice of each cell is read.
 Background estimate_background(const cv::Mat& values, const cv::Mat& excluded,
                                const BackgroundOptions& options);
 

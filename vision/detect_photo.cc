@@ -95,13 +95,13 @@ DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const calib::R
                                  size_text(rig.camera.width_px, rig.camera.height_px)));
   }
   reject_blank(image, request.photo_name);
-  const LinearImage linear = linearise(image, request.linearisation, request.photo_name);
+  LinearImage linear = linearise(image, request.linearisation, request.photo_name);
   DetectOptions options = request.detect;
   options.mask = decode_mask(request, image.size());
   if (!options.hole) options.hole = hole_in_pixels(rig);
 
   DetectPhotoResult out;
-  out.detections = detect_traces(linear, options);
+  out.detections = detect_traces(std::move(linear), options);
   if (out.detections.saturated_fraction > request.max_saturated_fraction) {
     char percent[32];
     std::snprintf(percent, sizeof percent, "%.0f%%", 100 * out.detections.saturated_fraction);
@@ -109,7 +109,7 @@ DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const calib::R
                              std::string("over-exposed: ") + percent +
                                  " of the pixels are saturated (shorten the exposure)"));
   }
-  out.protrusions = find_protrusions(out.detections, linear.saturated, request.protrusions);
+  out.protrusions = find_protrusions(out.detections, out.detections.saturated, request.protrusions);
   if (out.detections.traces.empty()) {
     out.warnings.push_back(
         located(request.photo_name, "",

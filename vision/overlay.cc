@@ -12,6 +12,8 @@ const cv::Scalar kTraceColour(80, 220, 80);       // green (BGR)
 const cv::Scalar kSaturatedColour(60, 60, 255);   // red
 const cv::Scalar kProtrusionColour(255, 200, 0);  // cyan-blue
 const cv::Scalar kTextColour(255, 255, 255);
+const cv::Scalar kHoleColour(0, 200, 255);   // orange
+const cv::Scalar kMaskColour(255, 80, 255);  // magenta
 
 // asinh(x / (3 noise)) scaled so the brightest trace reaches white: faint traces a few
 // noise sigmas up stay visible next to saturated ones.
@@ -36,7 +38,7 @@ cv::Mat tone_map(const DetectionResult& result) {
 void draw_legend(cv::Mat& image, int line_px, double font) {
   const int pad = line_px * 4;
   const int row = static_cast<int>(22 * font) + pad;
-  cv::rectangle(image, cv::Rect(pad, pad, static_cast<int>(330 * font) + 2 * pad, 4 * row),
+  cv::rectangle(image, cv::Rect(pad, pad, static_cast<int>(330 * font) + 2 * pad, 6 * row),
                 cv::Scalar(0, 0, 0), cv::FILLED);
   auto entry = [&](int i, const cv::Scalar& colour, const std::string& text) {
     const cv::Point at(2 * pad, pad + row * (i + 1) - pad / 2);
@@ -47,6 +49,24 @@ void draw_legend(cv::Mat& image, int line_px, double font) {
   entry(0, kTraceColour, "trace (id), circle = 3 size sigmas");
   entry(1, kSaturatedColour, "saturated trace (centre fitted on flank)");
   entry(2, kProtrusionColour, "protrusion direction (arrow)");
+  entry(3, kHoleColour, "laser hole (ignored)");
+  entry(4, kMaskColour, "mask outline (inside ignored)");
+}
+
+// What the detector did not look at: the laser hole's circle and the outline of the
+// caller's mask, so that a person sees at once whether they sit where they should.
+void draw_ignored(cv::Mat& image, const DetectionResult& result, int line_px) {
+  if (result.hole && result.hole->radius_px > 0) {
+    cv::circle(image, cv::Point(cvRound(result.hole->u * 16), cvRound(result.hole->v * 16)),
+               cvRound(result.hole->radius_px * 16), kHoleColour, line_px, cv::LINE_AA, 4);
+  }
+  if (!result.mask.empty() && result.mask.size() == image.size()) {
+    cv::Mat binary;
+    cv::compare(result.mask, 0, binary, cv::CMP_GT);
+    std::vector<std::vector<cv::Point>> outlines;
+    cv::findContours(binary, outlines, cv::RETR_LIST, cv::CHAIN_APPROX_SIMPLE);
+    cv::drawContours(image, outlines, -1, kMaskColour, line_px, cv::LINE_AA);
+  }
 }
 
 }  // namespace
@@ -76,6 +96,7 @@ cv::Mat draw_overlay(const DetectionResult& result,
       cv::arrowedLine(image, from, to, kProtrusionColour, line_px, cv::LINE_AA, 0, 0.3);
     }
   }
+  draw_ignored(image, result, line_px);
   draw_legend(image, line_px, font);
   return image;
 }

@@ -3,7 +3,8 @@
 // An overlay a person can check at a glance: the photo tone-mapped with an asinh stretch
 // (the traces span 10^4 and more; a linear map shows only the brightest), a circle of
 // 3 size sigmas round each trace with its id, arrows along the protrusions, saturated
-// traces in another colour, and a legend.
+// traces in another colour, the laser hole's circle and the mask's outline (what was
+// ignored), and a legend.
 
 #include <opencv2/core.hpp>
 #include <string>

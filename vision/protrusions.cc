@@ -6,10 +6,58 @@
 namespace facetlab::vision {
 namespace {
 
+// |(a, b)| for pixel offsets: std::hypot guards against overflow that pixel coordinates
+// cannot reach, at several times the cost, in the per-pixel loops.
+inline double length(double a, double b) {
+  return std::sqrt(a * a + b * b);
+}
+
 struct AnnulusPixel {
   double du, dv, angle, remainder, variance;
   int ring;
 };
+
+// A trace's own shape as an ellipse from its second moments: rho(du, dv) =
+// sqrt(d^T M^-1 d) x (det M)^(1/4), a distance in pixels that is the same all round the
+// trace's elliptical level lines (for a round trace, the plain distance). Rings of equal
+// rho follow an elongated trace's outline, so its own light does not read as streaks
+// off its ends. The axis ratio is capped at 10 (a degenerate fit, a line).
+struct Shape {
+  double a = 1, b = 0, c = 1;  // rho^2 = a du^2 + 2 b du dv + c dv^2
+  double stretch = 1;          // largest |d| / rho: (major / minor)^(1/4)
+  double rho(double du, double dv) const {
+    return std::sqrt(std::max(0.0, a * du * du + 2 * b * du * dv + c * dv * dv));
+  }
+};
+
+Shape shape_of(const Trace& t) {
+  double uu = t.m_uu, vv = t.m_vv, uv = t.m_uv;
+  const double mean = 0.5 * (uu + vv);
+  const double half_gap = std::sqrt(0.25 * (uu - vv) * (uu - vv) + uv * uv);
+  double major = mean + half_gap, minor = mean - half_gap;
+  if (!std::isfinite(major) || !(major > 0)) return {};
+  minor = std::max(minor, major / 100.0);  // axis ratio <= 10
+  // Rebuild M with the capped minor axis, then rho^2 = sqrt(det M) d^T M^-1 d.
+  const double angle = 0.5 * std::atan2(2 * uv, uu - vv);
+  const double cs = std::cos(angle), sn = std::sin(angle);
+  uu = major * cs * cs + minor * sn * sn;
+  vv = major * sn * sn + minor * cs * cs;
+  uv = (major - minor) * cs * sn;
+  const double det = major * minor;
+  const double scale = std::sqrt(det) / det;
+  return {vv * scale, -uv * scale, uu * scale, std::pow(major / minor, 0.25)};
+}
+
+// Whitened extent of a trace in rho: the farthest rho of its light above the noise, for a
+// Gaussian-like fall-off of the (geometric mean) size sigma from its peak SNR, plus its
+// plateau when saturated; never less than 4 size sigmas. Used to keep neighbours' light
+// out of a trace's annulus (a bright neighbour's wing reaches far).
+double reach_rho(const Trace& t) {
+  const double sigma = std::max(0.8, t.size_sigma_px);
+  const double sigmas = std::max(4.0, std::sqrt(2.0 * std::log(std::max(1.0, t.peak_snr))));
+  const double plateau = t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0.0;
+  return plateau + sigmas * sigma + 2.0;
+}
 
 double wrap_angle(double a) {
   while (a > M_PI) a -= 2 * M_PI;
@@ -30,22 +78,33 @@ double median_in_place(std::vector<double>& v) {
   return *middle;
 }
 
-// Where the trace's own profile has fallen to the noise: the first 1-px ring, from
+// Pixel box holding rho <= radius around a trace, clipped to the image.
+cv::Rect rho_box(const Trace& t, const Shape& shape, double radius, cv::Size size) {
+  const double reach = radius * shape.stretch + 1;
+  const int x0 = std::max(0, static_cast<int>(std::floor(t.u - reach)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(t.v - reach)));
+  const int x1 = std::min(size.width - 1, static_cast<int>(std::ceil(t.u + reach)));
+  const int y1 = std::min(size.height - 1, static_cast<int>(std::ceil(t.v + reach)));
+  return cv::Rect(x0, y0, std::max(0, x1 - x0 + 1), std::max(0, y1 - y0 + 1));
+}
+
+bool ignored_at(const DetectionResult& result, int x, int y) {
+  return !result.ignored.empty() && result.ignored.at<uchar>(y, x) != 0;
+}
+
+// Where the trace's own profile has fallen to the noise: the first 1-px ring of rho, from
 // `start` out, whose median is below 1.5 x the background noise (at most `limit`). The
 // streaks are measured from there, where they are not drowned in the core's photon noise.
 double core_edge_radius(const DetectionResult& result, const cv::Mat& saturated, const Trace& t,
-                        double start, double limit) {
+                        const Shape& shape, double start, double limit) {
   const cv::Mat& residual = result.residual;
-  const int x0 = std::max(0, static_cast<int>(std::floor(t.u - limit - 1)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(t.v - limit - 1)));
-  const int x1 = std::min(residual.cols - 1, static_cast<int>(std::ceil(t.u + limit + 1)));
-  const int y1 = std::min(residual.rows - 1, static_cast<int>(std::ceil(t.v + limit + 1)));
+  const cv::Rect box = rho_box(t, shape, limit, residual.size());
   const int rings = static_cast<int>(std::ceil(limit)) + 1;
   std::vector<std::vector<double>> ring_values(static_cast<std::size_t>(rings));
-  for (int y = y0; y <= y1; ++y) {
-    for (int x = x0; x <= x1; ++x) {
-      const double d = std::hypot(x - t.u, y - t.v);
-      if (d < start || d >= limit || result.ignored.at<uchar>(y, x) || saturated.at<uchar>(y, x)) {
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    for (int x = box.x; x < box.x + box.width; ++x) {
+      const double d = shape.rho(x - t.u, y - t.v);
+      if (d < start || d >= limit || ignored_at(result, x, y) || saturated.at<uchar>(y, x)) {
         continue;
       }
       ring_values[static_cast<std::size_t>(d)].push_back(result.residual.at<float>(y, x));
@@ -53,7 +112,7 @@ double core_edge_radius(const DetectionResult& result, const cv::Mat& saturated,
   }
   const int cx = std::clamp(static_cast<int>(std::lround(t.u)), 0, residual.cols - 1);
   const int cy = std::clamp(static_cast<int>(std::lround(t.v)), 0, residual.rows - 1);
-  const double noise = result.background.noise.at<float>(cy, cx);
+  const double noise = noise_at(result.background, cx, cy);
   for (int r = static_cast<int>(start); r < rings; ++r) {
     auto& values = ring_values[static_cast<std::size_t>(r)];
     if (values.empty()) continue;
@@ -62,40 +121,47 @@ double core_edge_radius(const DetectionResult& result, const cv::Mat& saturated,
   return limit;
 }
 
-// Pixels of the annulus with the trace's own radial profile (median per 1-px ring)
-// removed.
+// Pixels of the annulus inner <= rho <= outer with the trace's own profile (median per
+// 1-px ring of rho) removed; other traces' light (rho of theirs within their reach),
+// ignored and saturated pixels are left out.
 std::vector<AnnulusPixel> annulus_remainder(const DetectionResult& result, const cv::Mat& saturated,
-                                            std::size_t index, double inner, double outer) {
+                                            std::size_t index, const Shape& shape, double inner,
+                                            double outer) {
   const Trace& t = result.traces[index];
   const cv::Mat& residual = result.residual;
-  const int x0 = std::max(0, static_cast<int>(std::floor(t.u - outer)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(t.v - outer)));
-  const int x1 = std::min(residual.cols - 1, static_cast<int>(std::ceil(t.u + outer)));
-  const int y1 = std::min(residual.rows - 1, static_cast<int>(std::ceil(t.v + outer)));
+  const cv::Rect box = rho_box(t, shape, outer, residual.size());
   // Other traces close enough to reach into the annulus.
-  std::vector<std::pair<cv::Point2d, double>> others;
+  struct Other {
+    cv::Point2d centre;
+    Shape shape;
+    double reach;
+  };
+  std::vector<Other> others;
   for (std::size_t j = 0; j < result.traces.size(); ++j) {
     if (j == index) continue;
     const Trace& o = result.traces[j];
-    const double r = disc_radius(o, 4.0) + 2.0;
-    if (std::hypot(o.u - t.u, o.v - t.v) < outer + r) others.push_back({{o.u, o.v}, r});
+    const Shape o_shape = shape_of(o);
+    const double reach = reach_rho(o);
+    if (length(o.u - t.u, o.v - t.v) < outer * shape.stretch + reach * o_shape.stretch + 2) {
+      others.push_back({{o.u, o.v}, o_shape, reach});
+    }
   }
   std::vector<AnnulusPixel> pixels;
   const int rings = static_cast<int>(std::ceil(outer - inner)) + 1;
   std::vector<std::vector<double>> ring_values(static_cast<std::size_t>(rings));
-  for (int y = y0; y <= y1; ++y) {
-    for (int x = x0; x <= x1; ++x) {
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    for (int x = box.x; x < box.x + box.width; ++x) {
       const double du = x - t.u, dv = y - t.v;
-      const double d = std::hypot(du, dv);
+      const double d = shape.rho(du, dv);
       if (d < inner || d > outer) continue;
-      if (result.ignored.at<uchar>(y, x) || saturated.at<uchar>(y, x)) continue;
+      if (ignored_at(result, x, y) || saturated.at<uchar>(y, x)) continue;
       bool covered = false;
-      for (const auto& [centre, r] : others) {
-        covered = covered || std::hypot(x - centre.x, y - centre.y) < r;
+      for (const auto& o : others) {
+        covered = covered || o.shape.rho(x - o.centre.x, y - o.centre.y) < o.reach;
       }
       if (covered) continue;
       const double value = result.residual.at<float>(y, x);
-      const double noise = result.background.noise.at<float>(y, x);
+      const double noise = noise_at(result.background, x, y);
       const int ring = std::min(rings - 1, static_cast<int>(d - inner));
       pixels.push_back({du, dv, std::atan2(dv, du), value,
                         pixel_variance(noise, value, result.gain_e_per_dn), ring});
@@ -172,15 +238,35 @@ double refine_direction(const std::vector<AnnulusPixel>& pixels, double angle, d
   return angle;
 }
 
+// Significance of a streak in the outer part of the annulus (rho at least `from_px` past
+// its inner edge), in the strip along its direction: a streak leaves the trace, while what
+// is left of the trace's own light beyond the ellipse of its moments (the corner of a
+// polygon, a lopsided end) stays close to its edge, where the blur has it.
+double outer_significance(const std::vector<AnnulusPixel>& pixels, double angle,
+                          double half_width_px, double from_px) {
+  const double c = std::cos(angle), si = std::sin(angle);
+  double flux = 0, variance = 0;
+  for (const auto& p : pixels) {
+    if (p.ring < from_px) continue;
+    const double along = p.du * c + p.dv * si;
+    const double across = -p.du * si + p.dv * c;
+    if (along <= 0 || std::fabs(across) > half_width_px) continue;
+    flux += p.remainder;
+    variance += p.variance;
+  }
+  return variance > 0 ? flux / std::sqrt(variance) : 0.0;
+}
+
 std::vector<Protrusion> protrusions_of(const DetectionResult& result, const cv::Mat& saturated,
                                        std::size_t index, const ProtrusionOptions& options) {
   const Trace& t = result.traces[index];
   const double plateau = t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0.0;
   const double start = std::max(options.min_inner_radius_px, plateau + 1.0);
-  const double inner = core_edge_radius(result, saturated, t, start,
+  const Shape shape = shape_of(t);
+  const double inner = core_edge_radius(result, saturated, t, shape, start,
                                         std::max(start, disc_radius(t, options.core_sigmas) + 1.0));
   const double outer = inner + options.annulus_width_px;
-  const auto pixels = annulus_remainder(result, saturated, index, inner, outer);
+  const auto pixels = annulus_remainder(result, saturated, index, shape, inner, outer);
   const int bins = std::max(12, options.angle_bins);
   const double bin_width = 2 * M_PI / bins;
   std::vector<double> sum(static_cast<std::size_t>(bins), 0.0),
@@ -233,7 +319,9 @@ std::vector<Protrusion> protrusions_of(const DetectionResult& result, const cv::
                                    &p.flux, &variance);
     p.snr = variance > 0 ? p.flux / std::sqrt(variance) : 0;
     p.strength = t.flux > 0 ? p.flux / t.flux : 0;
-    bool distinct = p.snr >= options.min_snr;
+    const double outer_z = outer_significance(pixels, p.angle_rad, options.strip_half_width_px,
+                                              options.annulus_width_px / 3.0);
+    bool distinct = p.snr >= options.min_snr && outer_z >= options.min_outer_snr;
     for (const auto& q : out) {
       distinct = distinct &&
                  std::fabs(wrap_angle(q.angle_rad - p.angle_rad)) >= options.min_separation_rad;

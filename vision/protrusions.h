@@ -5,15 +5,18 @@
 // matching detections to simulated beams (seed 8.4: "lines tangent to the observed
 // protrusions").
 //
-// Method, per trace: an annulus just outside the trace's core (from where its radial
-// median profile meets the noise); the trace's own radial
-// profile (the median over angle at each radius) is subtracted, leaving what is not
-// round; the remainder is binned by angle (from +u toward +v) into an angular profile
-// whose significant peaks (parabolic interpolation) are the streaks. Each direction is
-// then refined in a strip along it: the intensity-weighted offset across the strip at each
-// distance, divided by the distance, averaged with inverse-variance weights, re-centred
-// until it stops. Other traces' discs, ignored and saturated
-// pixels take no part.
+// Method, per trace: distances are measured on the ellipse of the trace's own second
+// moments (rho, a plain distance for a round trace), so that an elongated trace's outline is
+// a ring. An annulus in rho just outside the trace's core (from where its median profile
+// per ring meets the noise); that profile is subtracted, leaving what does not follow the
+// trace's shape; the remainder is binned by angle (from +u toward +v) into an angular
+// profile whose significant peaks (parabolic interpolation) are the streaks. Each direction
+// is then refined in a strip along it: the intensity-weighted offset across the strip at
+// each distance, divided by the distance, averaged with inverse-variance weights,
+// re-centred until it stops. A streak must still be significant in the outer two thirds
+// of the annulus (it leaves the trace; a polygon's corner stays by its edge). Other
+// traces' light (their moment ellipses out to where their profile meets the noise),
+// ignored and saturated pixels take no part.
 
 #include <vector>
 
@@ -31,6 +34,8 @@ struct Protrusion {
 struct ProtrusionOptions {
   int angle_bins = 180;
   double min_snr = 5.0;
+  // ... and this in the outer two thirds of the annulus: a streak leaves the trace.
+  double min_outer_snr = 3.0;
   double min_separation_rad = 20.0 * M_PI / 180.0;
   double annulus_width_px = 15.0;
   double core_sigmas = 3.0;  // the annulus starts this many size sigmas out ...

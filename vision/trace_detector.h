@@ -4,16 +4,18 @@
 // often saturated spots of any shape over a dynamic range of 10^4 and more, some touching.
 //
 // Pipeline: background and noise (background.h) -> SNR of the background-subtracted image
-// after a small Gaussian matched filter -> hysteresis threshold (seed at min_snr, grow
-// down to grow_snr) -> connected components -> touching traces split where the dip
-// between two maxima is significant (a flooding watershed on the unsmoothed image) ->
-// sub-pixel centres:
-//   * unsaturated, alone: intensity-weighted first moments of the background-subtracted
-//     image in a soft-edged circular window, re-centred until it stops moving (the energy
-//     centroid the renderer's truth uses; no binary blob centroid);
+// after a small Gaussian matched filter (in strips, never stored whole) -> hysteresis
+// threshold (seed at min_snr, grow down to grow_snr) -> connected components -> touching
+// traces split where the dip between two maxima is significant (a flooding watershed on a
+// lightly smoothed copy) -> sub-pixel centres:
+//   * unsaturated: intensity-weighted first moments of the background-subtracted image in
+//     a soft-edged circular window large enough for the whole trace (its pixels above a
+//     fifth of the peak + a margin), re-centred until it stops moving: the energy centroid
+//     the renderer's truth uses, whatever the trace's shape (no binary blob centroid);
 //   * saturated: pixels at or next to saturation are dropped and an elliptical 2D
 //     Gaussian is fitted to the unsaturated flank (Levenberg-Marquardt, cv::solve);
-//   * touching: circular Gaussians fitted jointly, flux shared out by the model.
+//   * touching, overlapping little: the light shared out by symmetric, monotonic templates
+//     and each share measured as above; overlapping much: circular Gaussians fitted jointly.
 // Uncertainties propagate per-pixel variance = background noise^2 + signal / gain.
 
 #include <optional>
@@ -44,6 +46,12 @@ struct DetectOptions {
   double split_sigma = 3.0;
   double split_fraction = 0.03;
   double split_smoothing_sigma_px = 0.7;
+  // Touching traces whose saddle exceeds this fraction of a peak are fitted jointly as
+  // Gaussians; the others are shared out by symmetric templates and measured by moments.
+  double blend_fit_saddle_fraction = 0.3;
+  // The moment window reaches this far beyond the trace's pixels above a fifth of its peak
+  // (the blurred edge of a polygonal trace; trace_detector.cc, moments_radius).
+  double window_margin_px = 2.0;
   cv::Mat mask;                     // CV_8U, image size; non-zero pixels are ignored
   std::optional<PixelCircle> hole;  // the laser hole, ignored
   BackgroundOptions background;
@@ -72,15 +80,23 @@ struct Trace {
 struct DetectionResult {
   std::vector<Trace> traces;
   Background background;
-  cv::Mat residual;  // CV_32F: linear image - background
-  cv::Mat ignored;   // CV_8U: mask | hole (non-zero = ignored)
-  cv::Mat labels;    // CV_32S: connected component per pixel (0 = none)
+  cv::Mat residual;   // CV_32F: linear image - background
+  cv::Mat saturated;  // CV_8U: the linear image's saturated pixels (shared, not copied)
+  cv::Mat ignored;    // CV_8U: mask | hole (non-zero = ignored); empty when neither is given
+  cv::Mat mask;       // the caller's mask (DetectOptions::mask, shared), for the overlay
+  std::optional<PixelCircle> hole;  // the laser hole that was ignored
+  // CV_8U per-pixel flags of the detection; non-zero & 16: the pixel belongs to a
+  // detected component (1: near saturation, 2: ignored, 4 / 8: above the grow / seed SNR).
+  cv::Mat components;
   double gain_e_per_dn = 0;
   double saturation_level = 0;
   double saturated_fraction = 0;  // of the pixels not ignored
 };
 
 DetectionResult detect_traces(const LinearImage& image, const DetectOptions& options);
+// The same, consuming the image: its values become the residual in place, which saves a
+// full-resolution float plane (48 MB for 12 Mpx) when the caller needs the image no more.
+DetectionResult detect_traces(LinearImage&& image, const DetectOptions& options);
 
 // Per-pixel variance of a background-subtracted value: background noise^2 plus photon
 // noise of the signal.

@@ -112,6 +112,34 @@ TEST(VisionDetectPhoto, MaskedRegionIgnored) {
     found_other = found_other || std::hypot(t.u - 260.2, t.v - 180.7) < 0.1;
   }
   EXPECT_TRUE(found_other);
+
+  // The overlay outlines the mask (magenta, BGR 255 80 255) along its edges
+  // (x = 119, y = 100) and draws the hole's circle (orange, BGR 0 200 255; test_rig's hole: 26.7 px
+  // + 1 px round the image centre); the tone-mapped photo itself is grey (B = G = R).
+  const cv::Mat overlay = draw_overlay(result.detections, result.protrusions);
+  auto colour_near = [&](int x, int y, auto&& is_colour) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (is_colour(overlay.at<cv::Vec3b>(y + dy, x + dx))) return true;
+      }
+    }
+    return false;
+  };
+  // Anti-aliased lines blend with the grey below: compare channels, not levels.
+  auto magenta = [](const cv::Vec3b& p) { return p[0] > p[1] + 60 && p[2] > p[1] + 60; };
+  auto orange = [](const cv::Vec3b& p) { return p[2] > p[0] + 100 && p[1] > p[0] + 60; };
+  EXPECT_TRUE(colour_near(119, 100, magenta));  // below the legend box
+  EXPECT_TRUE(colour_near(70, 119, magenta));
+  EXPECT_FALSE(colour_near(200, 100, magenta));
+  ASSERT_TRUE(result.detections.hole.has_value());
+  const PixelCircle hole = *result.detections.hole;
+  EXPECT_NEAR(hole.radius_px, 800.0 * 5 / 150 + 1, 1e-6);
+  EXPECT_TRUE(colour_near(static_cast<int>(std::lround(hole.u + hole.radius_px)),
+                          static_cast<int>(std::lround(hole.v)), orange));
+  EXPECT_TRUE(colour_near(static_cast<int>(std::lround(hole.u)),
+                          static_cast<int>(std::lround(hole.v - hole.radius_px)), orange));
+  EXPECT_FALSE(colour_near(static_cast<int>(std::lround(hole.u)),
+                           static_cast<int>(std::lround(hole.v)), orange));
 }
 
 TEST(VisionDetectPhoto, BadPhotosGiveOneLineMessages) {

@@ -318,11 +318,9 @@ TEST(VisionBackground, FollowsGlowAndNoise) {
   for (int y = 32; y < c.height; y += 64) {
     for (int x = 32; x < c.width; x += 64) {
       const double truth = electrons.at<double>(y, x);
-      worst_level =
-          std::max(worst_level, std::fabs(result.background.level.at<float>(y, x) - truth));
+      worst_level = std::max(worst_level, std::fabs(level_at(result.background, x, y) - truth));
       const double noise = std::sqrt(truth + c.read_noise_e * c.read_noise_e);
-      worst_noise =
-          std::max(worst_noise, std::fabs(result.background.noise.at<float>(y, x) / noise - 1));
+      worst_noise = std::max(worst_noise, std::fabs(noise_at(result.background, x, y) / noise - 1));
     }
   }
   std::printf("background: worst level error %.3f DN, worst noise error %.3f\n", worst_level,
