@@ -1,0 +1,113 @@
+#pragma once
+
+// One ray along a fixed facet path (seed ch. 6: a leaf of the beam tree is a sequence of
+// facets and events), templated on the scalar so the fit differentiates it with ceres::Jet.
+// The optics are forward/optics/snell.h's, the very functions the tracer uses; this file
+// only adds the ray-plane steps between them.
+//
+// Events follow the tracer (forward/trace_result.h): "R" is a reflection off the stone from
+// outside; otherwise "T", then one "R" per internal reflection, then "T" out. The path holds
+// one facet per event.
+
+#include <ceres/rotation.h>
+
+#include <string>
+#include <vector>
+
+#include "forward/cuts/plane.h"
+#include "forward/optics/snell.h"
+#include "forward/stone.h"
+
+namespace facetlab::inverse {
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+
+template <typename T>
+struct Ray {
+  Vec3<T> origin_in_rig;
+  Vec3<T> direction_in_rig;  // unit
+};
+
+// A facet plane carried by a stone pose: x_in_rig = R x_in_stone + t, so the normal turns
+// by R and the distance gains n_rig . t. The rotation is an angle-axis vector (rad), the
+// parameterisation ceres::AngleAxisRotatePoint differentiates smoothly through zero.
+template <typename T>
+forward::Plane<T> plane_in_rig(const forward::Plane<T>& plane_in_stone, const T* rig_from_stone_aa,
+                               const Vec3<T>& rig_from_stone_t_mm) {
+  forward::Plane<T> plane;
+  ceres::AngleAxisRotatePoint(rig_from_stone_aa, plane_in_stone.normal.data(), plane.normal.data());
+  plane.distance_mm = plane_in_stone.distance_mm + plane.normal.dot(rig_from_stone_t_mm);
+  return plane;
+}
+
+// Moves the ray's origin to its crossing with the plane. False when the ray runs along the
+// plane or the crossing lies behind it (the path cannot be followed by this ray).
+template <typename T>
+bool advance_to_plane(const forward::Plane<T>& plane, Ray<T>* ray) {
+  const T along = plane.normal.dot(ray->direction_in_rig);
+  if (!(along > T(0.0)) && !(along < T(0.0))) return false;
+  const T s = (plane.distance_mm - plane.normal.dot(ray->origin_in_rig)) / along;
+  if (s < T(-1e-9)) return false;
+  ray->origin_in_rig += s * ray->direction_in_rig;
+  return true;
+}
+
+// Follows the ray through path/events with the planes in the rig frame (indexed by facet).
+// On success the ray leaves the last facet: origin on it, direction the exit direction.
+// False when a step is impossible: a refraction in total internal reflection, a crossing
+// behind the ray, or a malformed event string.
+template <typename T>
+bool follow_path(const std::vector<forward::Plane<T>>& planes_in_rig, const std::vector<int>& path,
+                 const std::string& events, const T& n_stone, Ray<T>* ray) {
+  if (path.empty() || path.size() != events.size()) return false;
+  const T n_outside(1.0);
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    const int facet = path[k];
+    if (facet < 0 || facet >= static_cast<int>(planes_in_rig.size())) return false;
+    const forward::Plane<T>& plane = planes_in_rig[facet];
+    if (!advance_to_plane(plane, ray)) return false;
+    const bool inside = k > 0;  // the first event meets the stone from outside
+    if (events[k] == 'R') {
+      ray->direction_in_rig = forward::Reflect(ray->direction_in_rig, plane.normal);
+    } else if (events[k] == 'T') {
+      Vec3<T> transmitted;
+      const bool ok = inside ? forward::Refract(ray->direction_in_rig, plane.normal, n_stone,
+                                                n_outside, &transmitted)
+                             : forward::Refract(ray->direction_in_rig, plane.normal, n_outside,
+                                                n_stone, &transmitted);
+      if (!ok) return false;
+      ray->direction_in_rig = transmitted;
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
+// The ray that left a beam's exit point traced backwards: it enters through the exit facet,
+// reflects in reverse order and leaves through the entry facet, travelling against the
+// input beam (Snell's law and reflection are reversible). Used in double to find which input
+// ray ends at a given exit point. The ray starts `back_off_mm` outside the exit point.
+template <typename T>
+bool follow_path_backwards(const std::vector<forward::Plane<T>>& planes_in_rig,
+                           const std::vector<int>& path, const std::string& events,
+                           const T& n_stone, const Vec3<T>& exit_point_in_rig,
+                           const Vec3<T>& exit_direction_in_rig, double back_off_mm, Ray<T>* ray) {
+  const std::vector<int> reversed_path(path.rbegin(), path.rend());
+  const std::string reversed_events(events.rbegin(), events.rend());
+  ray->origin_in_rig = exit_point_in_rig + T(back_off_mm) * exit_direction_in_rig;
+  ray->direction_in_rig = -exit_direction_in_rig;
+  return follow_path(planes_in_rig, reversed_path, reversed_events, n_stone, ray);
+}
+
+// A stone's facets as templated planes (stone frame).
+inline std::vector<forward::Plane<double>> stone_planes(const forward::Stone& stone) {
+  std::vector<forward::Plane<double>> planes;
+  planes.reserve(stone.facets.size());
+  for (const forward::Facet& facet : stone.facets)
+    planes.push_back({facet.normal_in_stone, facet.distance_mm});
+  return planes;
+}
+
+}  // namespace facetlab::inverse

@@ -1,0 +1,138 @@
+#include "inverse/fit_json.h"
+
+#include <cmath>
+
+#include "forward/json_access.h"
+#include "forward/stone_json.h"
+
+namespace facetlab::inverse {
+namespace {
+
+using nlohmann::json;
+
+// JSON has no NaN or infinity; nlohmann would print them as null anyway, but saying so
+// here keeps the in-memory document equal to what a reader will see.
+json number_or_null(double value) {
+  return std::isfinite(value) ? json(value) : json(nullptr);
+}
+
+json pixel_json(const Eigen::Vector2d& pixel) {
+  return json::array({number_or_null(pixel.x()), number_or_null(pixel.y())});
+}
+
+json pixels_json(const std::vector<Eigen::Vector2d>& pixels) {
+  json list = json::array();
+  for (const Eigen::Vector2d& pixel : pixels) list.push_back(pixel_json(pixel));
+  return list;
+}
+
+json parameter_json(const FittedParameter& parameter) {
+  return {{"name", parameter.name},
+          {"value", number_or_null(parameter.value)},
+          {"sigma", number_or_null(parameter.sigma)},
+          {"prior_sigma", number_or_null(parameter.prior_sigma)},
+          {"determined", parameter.determined}};
+}
+
+json deviation_json(const FacetDeviation& deviation) {
+  return {{"name", deviation.name},
+          {"normal_deg", number_or_null(deviation.normal_deg)},
+          {"normal_sigma_deg", number_or_null(deviation.normal_sigma_deg)},
+          {"distance_mm", number_or_null(deviation.distance_mm)},
+          {"distance_sigma_mm", number_or_null(deviation.distance_sigma_mm)}};
+}
+
+// Rows of R, as a scene's stone_pose writes them (x_in_rig = R x_in_stone + t).
+json pose_json(const forward::StonePose& pose) {
+  const Eigen::Matrix3d& r = pose.rig_from_stone_rotation;
+  json rows = json::array();
+  for (int i = 0; i < 3; ++i) {
+    rows.push_back({number_or_null(r(i, 0)), number_or_null(r(i, 1)), number_or_null(r(i, 2))});
+  }
+  const Eigen::Vector3d& t = pose.rig_from_stone_translation_mm;
+  return {
+      {"R", rows},
+      {"t", json::array({number_or_null(t.x()), number_or_null(t.y()), number_or_null(t.z())})}};
+}
+
+json residual_json(const TraceResidual& residual) {
+  return {{"photo", residual.photo},
+          {"detected_px", pixel_json(residual.detected_px)},
+          {"predicted_px", pixel_json(residual.predicted_px)},
+          {"path", residual.path},
+          {"events", residual.events}};
+}
+
+json photo_json(const PhotoTraces& photo) {
+  return {{"image_size", json::array({photo.image_width_px, photo.image_height_px})},
+          {"detected_px", pixels_json(photo.detected_px)},
+          {"predicted_cad_px", pixels_json(photo.predicted_cad_px)},
+          {"predicted_fitted_px", pixels_json(photo.predicted_fitted_px)}};
+}
+
+// The settings the fit ran with, so a result can be reproduced and compared.
+json options_json(const ReconstructOptions& options) {
+  const PriorSigmas& prior = options.prior;
+  const forward::TraceLimits& limits = options.trace_limits;
+  return {{"prior",
+           {{"facet_normal_deg", prior.facet_normal_deg},
+            {"facet_distance_mm", prior.facet_distance_mm},
+            {"seat_tilt_deg", prior.seat_tilt_deg},
+            {"seat_offset_mm", prior.seat_offset_mm}}},
+          {"trace_limits",
+           {{"max_depth", limits.max_depth},
+            {"min_flux_rel", limits.min_flux_rel},
+            {"min_flux_w", limits.min_flux_w},
+            {"max_beams", limits.max_beams}}},
+          {"min_predicted_flux_rel", options.min_predicted_flux_rel},
+          {"gate_schedule_px", options.gate_schedule_px},
+          {"depth_schedule", options.depth_schedule},
+          {"count_schedule", options.count_schedule},
+          {"passes_per_round", options.passes_per_round},
+          {"max_rounds", options.max_rounds},
+          {"huber_scale_px", options.huber_scale_px},
+          {"early_loss_fraction", options.early_loss_fraction},
+          {"min_sigma_px", options.min_sigma_px},
+          {"fit_distances", options.fit_distances},
+          {"determined_ratio", options.determined_ratio},
+          {"max_solver_iterations", options.max_solver_iterations},
+          {"function_tolerance", options.function_tolerance},
+          {"parameter_tolerance", options.parameter_tolerance}};
+}
+
+template <typename Item, typename ToJson>
+json list_json(const std::vector<Item>& items, ToJson to_json_item) {
+  json list = json::array();
+  for (const Item& item : items) list.push_back(to_json_item(item));
+  return list;
+}
+
+}  // namespace
+
+json fit_section_json(const ReconstructResult& result, const ReconstructOptions& options) {
+  json fit;
+  fit["rms_px"] = number_or_null(result.rms_px);
+  fit["rms_cad_px"] = number_or_null(result.rms_cad_px);
+  fit["matched"] = result.matched;
+  fit["unmatched_predicted"] = result.unmatched_predicted;
+  fit["unmatched_detected"] = result.unmatched_detected;
+  fit["rounds"] = result.rounds;
+  fit["solver_iterations"] = result.solver_iterations;
+  fit["time_s"] = number_or_null(result.time_s);
+  fit["parameters"] = list_json(result.parameters, parameter_json);
+  fit["deviations"] = list_json(result.deviations, deviation_json);
+  fit["poses"] = list_json(result.fitted_pose, pose_json);
+  fit["residuals"] = list_json(result.residuals, residual_json);
+  fit["photos"] = list_json(result.photos, photo_json);
+  fit["options"] = options_json(options);
+  fit["log"] = result.log;
+  return fit;
+}
+
+json fitted_stone_json(const ReconstructResult& result, const ReconstructOptions& options) {
+  json document = forward::stone_to_json(result.fitted);
+  document["fit"] = fit_section_json(result, options);
+  return document;
+}
+
+}  // namespace facetlab::inverse

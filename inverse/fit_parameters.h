@@ -1,0 +1,43 @@
+#pragma once
+
+// The free-facet parameterisation of a fit: every facet's unit normal (on the sphere, a
+// ceres::SphereManifold) and distance, in the stone frame; and per photo the stone's seat
+// pose, a small rotation (angle-axis, rad) and offset (mm) in the rig frame about the
+// nominal stone centre, applied after the rig's nominal pose and the photo's turn:
+//   x_in_rig = R(seat_aa) (R_nominal R_z(turn) x_in_stone) + t_nominal + seat_offset.
+// The storage is plain arrays, so Ceres parameter blocks point straight into it.
+
+#include <array>
+#include <vector>
+
+#include "calib/rig.h"
+#include "forward/scene.h"
+#include "forward/stone.h"
+
+namespace facetlab::inverse {
+
+struct SeatPose {
+  std::array<double, 3> rotation_aa{0.0, 0.0, 0.0};  // rad
+  std::array<double, 3> offset_mm{0.0, 0.0, 0.0};
+};
+
+struct FitParameters {
+  std::vector<std::array<double, 3>> normals_in_stone;  // unit
+  std::vector<double> distances_mm;
+  std::vector<SeatPose> seats;  // one per photo
+};
+
+// CAD values and zero seat perturbations.
+FitParameters initial_parameters(const forward::Stone& cad, int photos);
+
+// The stone with the parameters' facets (name, group, material, edges of the CAD).
+forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParameters& parameters);
+
+// The rotation carrying the stone frame to the rig frame before the seat perturbation:
+// R_nominal R_z(turn).
+Eigen::Matrix3d seat_base_rotation(const calib::Rig& rig, double turn_deg);
+
+// The full rig_from_stone pose of a photo.
+forward::StonePose photo_pose(const calib::Rig& rig, double turn_deg, const SeatPose& seat);
+
+}  // namespace facetlab::inverse

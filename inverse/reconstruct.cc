@@ -1,0 +1,622 @@
+#include "inverse/reconstruct.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <set>
+
+#include "forward/error.h"
+#include "inverse/fit_covariance.h"
+#include "inverse/fit_parameters.h"
+#include "inverse/fit_results.h"
+#include "inverse/gauge.h"
+#include "inverse/prediction.h"
+#include "inverse/priors.h"
+#include "inverse/trace_cost.h"
+
+namespace facetlab::inverse {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / M_PI;
+
+// A predicted beam matched to a detection in one photo.
+struct MatchedTrace {
+  int photo = 0;
+  PredictedBeam beam;
+  int detected = -1;
+};
+
+struct RoundMatches {
+  std::vector<MatchedTrace> matched;
+  int unmatched_predicted = 0;
+  int unmatched_detected = 0;
+  std::vector<std::vector<PredictedBeam>> predicted;  // per photo
+  std::vector<double> log10_flux_scales;              // per photo, from the matched pairs
+};
+
+// The median log10(detected / predicted flux) over the matched pairs with both fluxes
+// known and the detection not saturated; the matcher's own value when there are none.
+double matched_flux_scale(const std::vector<PredictedBeam>& beams, const PhotoObservation& photo,
+                          const MatchResult& match) {
+  std::vector<double> ratios;
+  for (const TraceMatch& m : match.matches) {
+    const DetectedTrace& d = photo.detected[m.detected];
+    const double predicted_w = beams[m.predicted].flux_w;
+    if (d.saturated || !(d.flux > 0) || !(predicted_w > 0)) continue;
+    ratios.push_back(std::log10(d.flux / predicted_w));
+  }
+  if (ratios.empty()) return match.log10_flux_scale;
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return ratios[ratios.size() / 2];
+}
+
+void validate_inputs(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
+                     const ReconstructOptions& options) {
+  if (cad.facets.empty()) throw InputError("reconstruct: the CAD stone has no facets");
+  if (photos.empty()) throw InputError("reconstruct: no photo to fit");
+  for (const PhotoObservation& photo : photos) {
+    if (photo.detected.empty())
+      throw InputError(located(photo.name, "", "no traces detected: nothing to fit"));
+    if (!std::isfinite(photo.turn_deg))
+      throw InputError(located(photo.name, "turn", "must be a finite angle in degrees"));
+  }
+  const PriorSigmas& p = options.prior;
+  for (double sigma : {p.facet_normal_deg, p.facet_distance_mm, p.seat_tilt_deg, p.seat_offset_mm})
+    if (!(sigma > 0) || !std::isfinite(sigma))
+      throw InputError("reconstruct: prior sigmas must be finite and > 0");
+  if (options.gate_schedule_px.empty() || options.max_rounds < 1)
+    throw InputError("reconstruct: need a gate schedule and at least one round");
+}
+
+std::vector<PredictedTrace> as_predicted_traces(const std::vector<PredictedBeam>& beams) {
+  std::vector<PredictedTrace> traces;
+  traces.reserve(beams.size());
+  for (const PredictedBeam& beam : beams) {
+    PredictedTrace trace;
+    trace.pixel = beam.pixel;
+    trace.flux_w = beam.flux_w;
+    traces.push_back(trace);
+  }
+  return traces;
+}
+
+PredictionOptions prediction_options(const ReconstructOptions& options) {
+  PredictionOptions prediction;
+  prediction.limits = options.trace_limits;
+  prediction.min_flux_rel = options.min_predicted_flux_rel;
+  return prediction;
+}
+
+// Simulates every photo with the current parameters: its predicted traces, brightest first.
+std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
+                                                 const FitParameters& parameters,
+                                                 const std::vector<PhotoObservation>& photos,
+                                                 const ReconstructOptions& options) {
+  const forward::Stone stone = stone_from_parameters(cad, parameters);
+  std::vector<std::vector<PredictedBeam>> predicted;
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    const PhotoObservation& photo = photos[p];
+    const forward::StonePose pose = photo_pose(photo.rig, photo.turn_deg, parameters.seats[p]);
+    predicted.push_back(predict_traces(stone, pose, photo.rig, prediction_options(options)));
+  }
+  return predicted;
+}
+
+// The beams a round works with: paths of at most max_events events, the brightest
+// max_count of them.
+std::vector<std::vector<PredictedBeam>> select_beams(
+    const std::vector<std::vector<PredictedBeam>>& predicted, int max_events, int max_count) {
+  std::vector<std::vector<PredictedBeam>> selected;
+  for (const auto& beams : predicted) {
+    std::vector<PredictedBeam> kept;
+    for (const PredictedBeam& b : beams) {
+      if (static_cast<int>(kept.size()) >= max_count) break;
+      if (static_cast<int>(b.events.size()) <= max_events) kept.push_back(b);
+    }
+    selected.push_back(std::move(kept));
+  }
+  return selected;
+}
+
+// Moves each beam's predicted pixel to where the current parameters put it, along its
+// fixed path (no re-simulation: cheap, and exact up to the frozen correction). A beam
+// whose path the parameters no longer allow (a refraction turned into total reflection)
+// is dropped until the next simulation: its residual could not be evaluated.
+void refresh_pixels(const forward::Stone& cad, const FitParameters& parameters,
+                    const std::vector<PhotoObservation>& photos,
+                    std::vector<std::vector<PredictedBeam>>* beams) {
+  FitParameters copy = parameters;
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    const PhotoObservation& photo = photos[p];
+    const double n_stone = cad.material.refractive_index.at(photo.rig.laser.wavelength_nm);
+    std::vector<PredictedBeam> kept;
+    for (PredictedBeam& beam : (*beams)[p]) {
+      const TracePositionCost cost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), beam,
+                                   Eigen::Vector2d::Zero(), 1.0, n_stone);
+      std::vector<const double*> blocks;
+      for (int facet : cost.facets()) {
+        blocks.push_back(copy.normals_in_stone[facet].data());
+        blocks.push_back(&copy.distances_mm[facet]);
+      }
+      blocks.push_back(copy.seats[p].rotation_aa.data());
+      blocks.push_back(copy.seats[p].offset_mm.data());
+      double pixel[2];
+      if (!cost(blocks.data(), pixel)) continue;
+      beam.pixel = Eigen::Vector2d(pixel[0], pixel[1]);
+      kept.push_back(std::move(beam));
+    }
+    (*beams)[p] = std::move(kept);
+  }
+}
+
+// Matches every photo's beams to its detections.
+// flux_scales holds, per photo, log10(detected / predicted flux) once a pass has matched
+// well (empty: the matcher estimates it): an estimate from a wide gate's nearest pairs is
+// biased by wrong pairs, and a wrong scale makes every flux look wrong.
+RoundMatches match_beams(const std::vector<std::vector<PredictedBeam>>& beams,
+                         const std::vector<PhotoObservation>& photos, double gate_px,
+                         bool displacement_model, double flux_weight,
+                         const std::vector<double>& flux_scales) {
+  RoundMatches round;
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    MatchOptions match_options;
+    match_options.gate_px = gate_px;
+    match_options.use_displacement_model = displacement_model;
+    match_options.flux_weight = flux_weight;
+    if (p < flux_scales.size()) match_options.log10_flux_scale = flux_scales[p];
+    const MatchResult match =
+        match_traces(as_predicted_traces(beams[p]), photos[p].detected, match_options);
+    for (const TraceMatch& m : match.matches)
+      round.matched.push_back({static_cast<int>(p), beams[p][m.predicted], m.detected});
+    round.unmatched_predicted += static_cast<int>(match.unmatched_predicted.size());
+    round.unmatched_detected += static_cast<int>(match.unmatched_detected.size());
+    round.predicted.push_back(beams[p]);
+    round.log10_flux_scales.push_back(matched_flux_scale(beams[p], photos[p], match));
+  }
+  return round;
+}
+
+double rms_px(const std::vector<MatchedTrace>& matched,
+              const std::vector<PhotoObservation>& photos) {
+  if (matched.empty()) return 0.0;
+  double sum = 0.0;
+  for (const MatchedTrace& m : matched)
+    sum += (m.beam.pixel - photos[m.photo].detected[m.detected].pixel).squaredNorm();
+  return std::sqrt(sum / matched.size());
+}
+
+// Every block of the fit, owned by FitParameters.
+struct Blocks {
+  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
+};
+
+Blocks blocks_of(FitParameters* p) {
+  Blocks b;
+  for (auto& n : p->normals_in_stone) b.normals.push_back(n.data());
+  for (double& d : p->distances_mm) b.distances.push_back(&d);
+  for (SeatPose& s : p->seats) {
+    b.seat_rotations.push_back(s.rotation_aa.data());
+    b.seat_offsets.push_back(s.offset_mm.data());
+  }
+  return b;
+}
+
+struct ProblemSetup {
+  const std::vector<PhotoObservation>* photos;
+  const forward::Stone* cad;
+  const FitParameters* prior;
+  const ReconstructOptions* options;
+  std::set<const double*> held;  // blocks held constant at their prior value
+  double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
+};
+
+void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
+  const PriorSigmas& s = setup.options->prior;
+  for (std::size_t i = 0; i < blocks.normals.size(); ++i) {
+    problem->AddResidualBlock(
+        BlockPrior<3>::Create(setup.prior->normals_in_stone[i], s.facet_normal_deg / kDegPerRad),
+        nullptr, blocks.normals[i]);
+    problem->SetManifold(blocks.normals[i], new ceres::SphereManifold<3>());
+    problem->AddResidualBlock(
+        BlockPrior<1>::Create({setup.prior->distances_mm[i]}, s.facet_distance_mm), nullptr,
+        blocks.distances[i]);
+  }
+  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
+    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
+                              nullptr, blocks.seat_rotations[p]);
+    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
+                              blocks.seat_offsets[p]);
+  }
+}
+
+void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                         const Blocks& blocks, ceres::Problem* problem) {
+  const ReconstructOptions& o = *setup.options;
+  for (const MatchedTrace& m : matched) {
+    const PhotoObservation& photo = (*setup.photos)[m.photo];
+    const DetectedTrace& detected = photo.detected[m.detected];
+    const double sigma_px = std::max(o.min_sigma_px, detected.sigma_px);
+    const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
+    const TracePositionCost cost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
+                                 detected.pixel, sigma_px, n_stone);
+    std::vector<double*> parameter_blocks;
+    for (int facet : cost.facets()) {
+      parameter_blocks.push_back(blocks.normals[facet]);
+      parameter_blocks.push_back(blocks.distances[facet]);
+    }
+    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
+    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
+    // A path the current parameters do not allow (a refraction now beyond the critical
+    // angle) cannot give a residual: leave the trace out until the next simulation.
+    double residual[2];
+    if (!cost(parameter_blocks.data(), residual)) continue;
+    ceres::LossFunction* loss =
+        setup.cauchy_scale_px > 0
+            ? static_cast<ceres::LossFunction*>(new ceres::CauchyLoss(
+                  std::max(o.huber_scale_px, setup.cauchy_scale_px / sigma_px)))
+            : new ceres::HuberLoss(o.huber_scale_px);
+    problem->AddResidualBlock(TracePositionCost::Create(cost), loss, parameter_blocks);
+  }
+}
+
+struct SolveOutcome {
+  int iterations = 0;
+  bool usable = false;
+  std::string report;
+};
+
+SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                   FitParameters* parameters, FitCovariance* covariance) {
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  const Blocks blocks = blocks_of(parameters);
+  add_priors(setup, blocks, &problem);
+  add_trace_residuals(setup, matched, blocks, &problem);
+  for (const double* block : setup.held)
+    problem.SetParameterBlockConstant(const_cast<double*>(block));
+  if (!setup.options->fit_distances)
+    for (double* block : blocks.distances) problem.SetParameterBlockConstant(block);
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = setup.options->max_solver_iterations;
+  solver_options.function_tolerance = setup.options->function_tolerance;
+  solver_options.parameter_tolerance = setup.options->parameter_tolerance;
+  solver_options.gradient_tolerance = 1e-12;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  SolveOutcome outcome;
+  outcome.iterations = static_cast<int>(summary.iterations.size());
+  outcome.usable = summary.IsSolutionUsable();
+  outcome.report = summary.BriefReport();
+  if (covariance)
+    *covariance = compute_fit_covariance(&problem, blocks.normals, blocks.distances,
+                                         blocks.seat_rotations, blocks.seat_offsets);
+  return outcome;
+}
+
+struct RoundPlan {
+  double gate_px;
+  int max_events;
+  int max_traces;
+};
+
+// Round r of the schedules (each clamped at its last entry).
+RoundPlan round_plan(const ReconstructOptions& o, int round) {
+  auto at = [round](const auto& v, auto fallback) {
+    return v.empty() ? fallback : v[std::min<std::size_t>(round, v.size() - 1)];
+  };
+  return {at(o.gate_schedule_px, 3.0), at(o.depth_schedule, 1 << 20),
+          at(o.count_schedule, 1 << 20)};
+}
+
+// The CAD stone's error on the traces finally matched: their paths as the CAD predicted
+// them (paths the CAD does not produce are left out).
+double cad_rms_px(const std::vector<MatchedTrace>& matched,
+                  const std::vector<std::vector<PredictedBeam>>& cad_prediction,
+                  const std::vector<PhotoObservation>& photos) {
+  std::map<std::tuple<int, std::vector<int>, std::string>, Eigen::Vector2d> cad_pixel;
+  for (std::size_t p = 0; p < cad_prediction.size(); ++p)
+    for (const PredictedBeam& b : cad_prediction[p])
+      cad_pixel[{static_cast<int>(p), b.path, b.events}] = b.pixel;
+  double sum = 0.0;
+  int count = 0;
+  for (const MatchedTrace& m : matched) {
+    const auto it = cad_pixel.find({m.photo, m.beam.path, m.beam.events});
+    if (it == cad_pixel.end()) continue;
+    sum += (it->second - photos[m.photo].detected[m.detected].pixel).squaredNorm();
+    ++count;
+  }
+  return count > 0 ? std::sqrt(sum / count) : 0.0;
+}
+
+// Same matched pairs (photo, path, detection) as the previous round.
+bool same_matches(const std::vector<MatchedTrace>& a, const std::vector<MatchedTrace>& b) {
+  if (a.size() != b.size()) return false;
+  std::set<std::tuple<int, std::vector<int>, std::string, int>> keys;
+  for (const MatchedTrace& m : a) keys.insert({m.photo, m.beam.path, m.beam.events, m.detected});
+  for (const MatchedTrace& m : b)
+    if (!keys.count({m.photo, m.beam.path, m.beam.events, m.detected})) return false;
+  return true;
+}
+
+double largest_step(const FitParameters& a, const FitParameters& b) {
+  double step = 0.0;
+  for (std::size_t i = 0; i < a.normals_in_stone.size(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      step = std::max(step, std::abs(a.normals_in_stone[i][k] - b.normals_in_stone[i][k]) *
+                                kDegPerRad / 0.01);  // in units of 0.01 deg
+    step = std::max(step, std::abs(a.distances_mm[i] - b.distances_mm[i]) / 1e-3);  // of 1 um
+  }
+  for (std::size_t p = 0; p < a.seats.size(); ++p)
+    for (int k = 0; k < 3; ++k) {
+      step = std::max(step, std::abs(a.seats[p].rotation_aa[k] - b.seats[p].rotation_aa[k]) *
+                                kDegPerRad / 0.01);
+      step = std::max(step, std::abs(a.seats[p].offset_mm[k] - b.seats[p].offset_mm[k]) / 1e-3);
+    }
+  return step;
+}
+
+std::string format_round(int round, int pass, double gate_px, const RoundMatches& matches,
+                         double rms, const SolveOutcome& outcome) {
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "round %d.%d: gate %.1f px, matched %zu (unmatched %d predicted, %d detected), "
+                "rms %.3f px before the fit, %d solver iterations",
+                round + 1, pass + 1, gate_px, matches.matched.size(), matches.unmatched_predicted,
+                matches.unmatched_detected, rms, outcome.iterations);
+  return line;
+}
+
+std::vector<Eigen::Vector2d> pixels_of(const std::vector<PredictedBeam>& beams) {
+  std::vector<Eigen::Vector2d> pixels;
+  for (const PredictedBeam& b : beams) pixels.push_back(b.pixel);
+  return pixels;
+}
+
+// The blocks no trace constrains beyond their prior: held there in the final pass.
+std::set<const double*> undetermined_blocks(const FitCovariance& covariance,
+                                            FitParameters* parameters,
+                                            const ReconstructOptions& options) {
+  std::set<const double*> held;
+  const Blocks blocks = blocks_of(parameters);
+  const double ratio = options.determined_ratio;
+  for (std::size_t i = 0; i < blocks.normals.size(); ++i) {
+    if (covariance.normal_tangent_sigma_rad(i) * kDegPerRad >
+        ratio * options.prior.facet_normal_deg)
+      held.insert(blocks.normals[i]);
+    if (covariance.distance_sigma_mm(i) > ratio * options.prior.facet_distance_mm)
+      held.insert(blocks.distances[i]);
+  }
+  return held;
+}
+
+void reset_held_to_prior(const std::set<const double*>& held, const FitParameters& prior,
+                         FitParameters* parameters) {
+  const Blocks now = blocks_of(parameters);
+  for (std::size_t i = 0; i < now.normals.size(); ++i) {
+    if (held.count(now.normals[i])) parameters->normals_in_stone[i] = prior.normals_in_stone[i];
+    if (held.count(now.distances[i])) parameters->distances_mm[i] = prior.distances_mm[i];
+  }
+}
+
+struct FitState {
+  FitParameters parameters;
+  std::vector<double> flux_scales;  // per photo; empty until a pass after the first matched
+};
+
+// How the first pass of a round matches.
+struct MatchVariant {
+  double gate_px;
+  double flux_weight;
+  bool displacement_model;
+};
+
+struct PassContext {
+  ProblemSetup* setup;
+  const forward::Stone* cad;
+  const std::vector<PhotoObservation>* photos;
+  const ReconstructOptions* options;
+  ReconstructResult* result;
+  std::function<void(const std::string&)> progress;
+};
+
+// One round's passes: the predictions follow the parameters along their fixed paths and
+// are matched again with a tighter gate (x 0.6 per pass), so a wrong first match does not
+// stick; each pass ends with a fit.
+RoundMatches run_passes(const PassContext& c, int round,
+                        std::vector<std::vector<PredictedBeam>> beams, const MatchVariant& first,
+                        FitState* state) {
+  const ReconstructOptions& o = *c.options;
+  const double final_gate_px = o.gate_schedule_px.back();
+  RoundMatches matches;
+  for (int pass = 0; pass < o.passes_per_round; ++pass) {
+    if (pass > 0) refresh_pixels(*c.cad, state->parameters, *c.photos, &beams);
+    const double gate_px = std::max(final_gate_px, first.gate_px * std::pow(0.6, pass));
+    c.setup->cauchy_scale_px = gate_px <= final_gate_px ? 0.0 : gate_px / o.early_loss_fraction;
+    const bool first_pass = pass == 0;
+    matches = match_beams(beams, *c.photos, gate_px, first_pass && first.displacement_model,
+                          first_pass ? first.flux_weight : o.match_flux_weight, state->flux_scales);
+    if (matches.matched.empty())
+      throw InputError("reconstruct: no predicted trace matches a detected one within " +
+                       std::to_string(gate_px) + " px: is the rig or the stone the right one?");
+    const FitParameters start = state->parameters;
+    const SolveOutcome outcome = solve(*c.setup, matches.matched, &state->parameters, nullptr);
+    if (!outcome.usable) state->parameters = start;
+    c.result->solver_iterations += outcome.iterations;
+    c.progress(
+        format_round(round, pass, gate_px, matches, rms_px(matches.matched, *c.photos), outcome));
+    // After a fit the matched pairs are the best evidence of the flux scale.
+    if (!first_pass || round > 0) state->flux_scales = matches.log10_flux_scales;
+  }
+  return matches;
+}
+
+// How many detections the state explains: beams of the plan re-simulated and matched
+// with the final gate.
+int explained_traces(const PassContext& c, const RoundPlan& plan, const FitState& state) {
+  const auto beams = select_beams(simulate(*c.cad, state.parameters, *c.photos, *c.options),
+                                  plan.max_events, plan.max_traces);
+  return static_cast<int>(match_beams(beams, *c.photos, c.options->gate_schedule_px.back(), false,
+                                      c.options->match_flux_weight, state.flux_scales)
+                              .matched.size());
+}
+
+// The first round decides the basin: from the CAD, predictions are tens of pixels off and
+// a good share of the first matches is wrong. It is run with a few matching variants; the
+// one whose result explains the most detections within the final gate wins (a consensus
+// score, as RANSAC's).
+RoundMatches best_first_round(const PassContext& c, const RoundPlan& plan,
+                              const std::vector<std::vector<PredictedBeam>>& beams,
+                              FitState* state) {
+  const ReconstructOptions& o = *c.options;
+  const std::vector<MatchVariant> variants = {{plan.gate_px, o.match_flux_weight, true},
+                                              {plan.gate_px, o.match_flux_weight, false},
+                                              {0.6 * plan.gate_px, o.match_flux_weight, false},
+                                              {plan.gate_px, 0.25 * o.match_flux_weight, true}};
+  const int tries = std::clamp(o.first_round_variants, 1, static_cast<int>(variants.size()));
+  FitState best_state;
+  RoundMatches best_matches;
+  int best_score = -1;
+  for (int v = 0; v < tries; ++v) {
+    FitState trial = *state;
+    RoundMatches matches;
+    try {
+      matches = run_passes(c, 0, beams, variants[v], &trial);
+    } catch (const InputError&) {
+      continue;  // this variant matched nothing; another may
+    }
+    const int score = explained_traces(c, plan, trial);
+    char line[160];
+    std::snprintf(line, sizeof line, "first-round variant %d explains %d traces within %.1f px",
+                  v + 1, score, o.gate_schedule_px.back());
+    c.progress(line);
+    if (score > best_score) {
+      best_score = score;
+      best_state = std::move(trial);
+      best_matches = std::move(matches);
+    }
+  }
+  if (best_score < 0)
+    throw InputError(
+        "reconstruct: no predicted trace matches a detected one: is the rig or the "
+        "stone the right one?");
+  *state = std::move(best_state);
+  return best_matches;
+}
+
+}  // namespace
+
+ReconstructResult reconstruct(const forward::Stone& cad,
+                              const std::vector<PhotoObservation>& photos,
+                              const ReconstructOptions& options) {
+  const auto start_time = std::chrono::steady_clock::now();
+  validate_inputs(cad, photos, options);
+  ReconstructResult result;
+  auto progress = [&](const std::string& line) {
+    result.log.push_back(line);
+    if (options.progress) options.progress(line);
+  };
+
+  const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
+  ProblemSetup setup{&photos, &cad, &prior, &options, {}};
+
+  FitState state{prior, {}};
+  RoundMatches matches;
+  std::vector<std::vector<PredictedBeam>> cad_prediction;
+  std::vector<MatchedTrace> previous;
+  const double final_gate_px = options.gate_schedule_px.back();
+  const PassContext context{&setup, &cad, &photos, &options, &result, progress};
+  for (int round = 0; round < options.max_rounds; ++round) {
+    const RoundPlan plan = round_plan(options, round);
+    const std::vector<std::vector<PredictedBeam>> simulated =
+        simulate(cad, state.parameters, photos, options);
+    if (round == 0) cad_prediction = simulated;
+    const std::vector<std::vector<PredictedBeam>> beams =
+        select_beams(simulated, plan.max_events, plan.max_traces);
+    const FitParameters before = state.parameters;
+    if (round == 0) {
+      matches = best_first_round(context, plan, beams, &state);
+    } else {
+      matches = run_passes(context, round, beams, {plan.gate_px, options.match_flux_weight, false},
+                           &state);
+    }
+    result.rounds = round + 1;
+    const bool settled = plan.gate_px <= final_gate_px && same_matches(matches.matched, previous) &&
+                         largest_step(before, state.parameters) < 0.1;
+    previous = matches.matched;
+    if (settled) break;
+  }
+  FitParameters& parameters = state.parameters;
+  const std::vector<double>& flux_scales = state.flux_scales;
+
+  // Which parameters the photos determine; the rest go back to the prior and stay there.
+  FitCovariance covariance;
+  solve(setup, matches.matched, &parameters, &covariance);
+  setup.held = undetermined_blocks(covariance, &parameters, options);
+  if (!setup.held.empty()) {
+    reset_held_to_prior(setup.held, prior, &parameters);
+    const SolveOutcome outcome = solve(setup, matches.matched, &parameters, &covariance);
+    result.solver_iterations += outcome.iterations;
+    progress("held " + std::to_string(setup.held.size()) +
+             " parameter blocks the photos do not determine at their CAD value");
+  }
+
+  // The final state: re-simulated, matched with the last gate, reported.
+  const RoundMatches final_round =
+      match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px, false,
+                  options.match_flux_weight, flux_scales);
+  const forward::Stone fitted_stone = stone_from_parameters(cad, parameters);
+  for (const MatchedTrace& m : final_round.matched) {
+    TraceResidual r;
+    r.photo = m.photo;
+    r.detected_px = photos[m.photo].detected[m.detected].pixel;
+    r.predicted_px = m.beam.pixel;
+    r.path = path_names(cad, m.beam.path);
+    r.events = m.beam.events;
+    result.residuals.push_back(r);
+  }
+  result.matched = static_cast<int>(final_round.matched.size());
+  result.unmatched_predicted = final_round.unmatched_predicted;
+  result.unmatched_detected = final_round.unmatched_detected;
+  result.rms_px = rms_px(final_round.matched, photos);
+  result.rms_cad_px = cad_rms_px(final_round.matched, cad_prediction, photos);
+
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    PhotoTraces traces;
+    traces.predicted_cad_px = pixels_of(cad_prediction[p]);
+    traces.predicted_fitted_px = pixels_of(final_round.predicted[p]);
+    for (const DetectedTrace& d : photos[p].detected) traces.detected_px.push_back(d.pixel);
+    traces.image_width_px = photos[p].rig.camera.width_px;
+    traces.image_height_px = photos[p].rig.camera.height_px;
+    result.photos.push_back(std::move(traces));
+    result.fitted_pose.push_back(
+        photo_pose(photos[p].rig, photos[p].turn_deg, parameters.seats[p]));
+  }
+
+  // Report in the gauge where the fitted stone sits best on the CAD (inverse/gauge.h).
+  const GaugeAlignment gauge = align_to_cad(cad, fitted_stone);
+  result.fitted = apply_gauge(gauge, fitted_stone);
+  for (forward::StonePose& pose : result.fitted_pose) pose = apply_gauge(gauge, pose);
+  const FitReportInput report{&cad,        &result.fitted, &result.fitted_pose, &photos,
+                              &parameters, &covariance,    &setup.held,         &options};
+  result.parameters = fitted_parameters(report);
+  result.deviations = facet_deviations(report);
+  result.time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
+  char line[160];
+  std::snprintf(line, sizeof line, "done: %d traces matched, rms %.3f px (CAD %.3f px), %.2f s",
+                result.matched, result.rms_px, result.rms_cad_px, result.time_s);
+  progress(line);
+  return result;
+}
+
+}  // namespace facetlab::inverse

@@ -1,0 +1,145 @@
+#pragma once
+
+// The main job (seed ch. 4.4, 8): from the CAD stone and the traces detected in one or more
+// screen photos, find the facet geometry that best explains them.
+//
+// The loop alternates, because the facet path of a trace changes as facets move:
+//   simulate the current stone -> predicted traces in each photo (pixels)
+//   -> match them to the detected traces (inverse/correspondence.h, gate shrinking)
+//   -> Ceres: trace positions along each matched beam's fixed facet path, differentiated
+//      with Jets through the same templated optics the tracer uses, plus the CAD prior
+//   -> repeat until the matches stop changing.
+// Then the covariance says which parameters the photos determine; the rest are held at
+// their prior and the fit is repeated.
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "calib/rig.h"
+#include "forward/scene.h"
+#include "forward/stone.h"
+#include "inverse/correspondence.h"
+
+namespace facetlab::inverse {
+
+// One photo: what was detected in it and the rig that took it. The stone sits on its seat
+// turned by turn_deg about the rig's z axis (several photos of the same stone turned, seed
+// ch. 4.4), on top of the rig's nominal stone pose.
+struct PhotoObservation {
+  std::string name;  // the photo's file, for messages and the report
+  calib::Rig rig;
+  double turn_deg = 0.0;
+  std::vector<DetectedTrace> detected;
+};
+
+// The CAD tolerances: the "strong prior model" of ch. 4.4. One sigma each.
+struct PriorSigmas {
+  double facet_normal_deg = 1.0;  // every facet's normal, each tangent direction
+  double facet_distance_mm = 0.05;
+  double seat_tilt_deg = 1.0;   // the stone's rotation on its seat, per photo
+  double seat_offset_mm = 0.1;  // its displacement on the seat, per photo
+};
+
+struct ReconstructOptions {
+  PriorSigmas prior;
+  forward::TraceLimits trace_limits{8, 1e-5, 0.0, 200'000};
+  // Predicted traces dimmer than this fraction of a photo's brightest one are not matched
+  // (a detector would not see them).
+  double min_predicted_flux_rel = 1e-4;
+  std::vector<double> gate_schedule_px = {40.0, 25.0, 15.0, 8.0, 3.0};
+  // Per round, the longest paths (number of events) matched: short paths move least when
+  // facets are off (a reflection off the crown moves by twice the facet error, a beam
+  // reflected inside six times by much more), so they are fitted first and bring the
+  // others within reach.
+  std::vector<int> depth_schedule = {4, 4, 4, 30};
+  // Per round, how many of the brightest predicted traces are matched: bright traces are
+  // few, far apart and detected for sure.
+  std::vector<int> count_schedule = {1 << 20};
+  // Per round, predictions follow the parameters along their paths and are matched again
+  // this many times (the gate shrinking by 0.6 each time) before a re-simulation.
+  int passes_per_round = 6;
+  // Matching cost per decade^2 of flux disagreement (inverse/correspondence.h). Fluxes
+  // separate neighbouring traces well (they spread over four decades while a facet error
+  // of 0.5 deg changes a beam's flux by tens of per cent), so they weigh heavily.
+  double match_flux_weight = 16.0;
+  // The first round is tried with up to this many matching variants (1-4); the one that
+  // explains the most detections is kept.
+  int first_round_variants = 4;
+  int max_rounds = 8;           // simulate/match/fit rounds
+  double huber_scale_px = 2.0;  // robust loss on position residuals, in detector sigmas
+  // Before the last gate, matches may still be wrong: a Cauchy loss of gate / this, in px,
+  // keeps a wrong one from pulling the fit.
+  double early_loss_fraction = 4.0;
+  double min_sigma_px = 0.05;  // floor under the detector's centroid sigma
+  bool fit_distances = true;
+  // Parameters whose posterior sigma exceeds this fraction of the prior sigma are "not
+  // determined by the photos" and held at their prior value in the final pass.
+  double determined_ratio = 0.5;
+  int max_solver_iterations = 50;
+  double function_tolerance = 1e-10;
+  double parameter_tolerance = 1e-10;
+  // Called with one line per round (a library never prints).
+  std::function<void(const std::string&)> progress;
+};
+
+// One fitted scalar, in the units its name says.
+struct FittedParameter {
+  std::string name;    // e.g. "crown_1.polar_deg", "crown_1.distance_mm", "photo_1.tilt_x_deg"
+  double value = 0.0;  // deviation from CAD / nominal (angles, offsets) or value (distances)
+  double sigma = 0.0;  // posterior standard deviation
+  double prior_sigma = 0.0;
+  bool determined = true;  // sigma < determined_ratio x prior_sigma
+};
+
+// A facet's deviation from CAD, in the stone frame.
+struct FacetDeviation {
+  std::string name;
+  double normal_deg = 0.0;  // angle between fitted and CAD normal
+  double normal_sigma_deg = 0.0;
+  double distance_mm = 0.0;  // fitted - CAD
+  double distance_sigma_mm = 0.0;
+};
+
+// A trace of the final round, for the report.
+struct TraceResidual {
+  int photo = 0;
+  Eigen::Vector2d detected_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d predicted_px = Eigen::Vector2d::Zero();
+  std::string path;  // facet names joined by ' '
+  std::string events;
+};
+
+struct PhotoTraces {
+  std::vector<Eigen::Vector2d> predicted_cad_px;     // from the CAD stone at the nominal pose
+  std::vector<Eigen::Vector2d> predicted_fitted_px;  // from the fitted stone and pose
+  std::vector<Eigen::Vector2d> detected_px;
+  int image_width_px = 0, image_height_px = 0;
+};
+
+struct ReconstructResult {
+  forward::Stone fitted;                        // in the stone frame, CAD facet names
+  std::vector<forward::StonePose> fitted_pose;  // per photo, rig_from_stone
+  std::vector<FittedParameter> parameters;
+  std::vector<FacetDeviation> deviations;
+  std::vector<TraceResidual> residuals;  // matched traces of the final round
+  std::vector<PhotoTraces> photos;
+  int matched = 0;
+  int unmatched_predicted = 0;
+  int unmatched_detected = 0;
+  double rms_px = 0.0;      // of the matched traces after the fit
+  double rms_cad_px = 0.0;  // of the same traces as predicted by the CAD stone
+  int rounds = 0;
+  int solver_iterations = 0;
+  double time_s = 0.0;
+  std::vector<std::string> log;  // one line per round, for progress and the report
+};
+
+// Throws InputError when the inputs cannot be fitted (no photo, no trace predicted or
+// detected, nothing matched).
+ReconstructResult reconstruct(const forward::Stone& cad,
+                              const std::vector<PhotoObservation>& photos,
+                              const ReconstructOptions& options);
+
+}  // namespace facetlab::inverse

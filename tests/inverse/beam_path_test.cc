@@ -1,0 +1,193 @@
+#include "inverse/beam_path.h"
+
+#include <gtest/gtest.h>
+
+#include "calib/photo_renderer.h"
+#include "forward/tracer.h"
+#include "inverse/fit_parameters.h"
+#include "inverse/prediction.h"
+#include "inverse/trace_cost.h"
+#include "tests/inverse/fit_fixtures.h"
+
+namespace facetlab::inverse {
+namespace {
+
+using testing::chaton_8mm;
+using testing::lab_rig;
+using testing::tilted_pose;
+
+forward::TraceResult trace_on_rig(const forward::Stone& stone, const forward::StonePose& pose,
+                                  const calib::Rig& rig, const forward::TraceLimits& limits) {
+  forward::Scene scene = calib::scene_for_rig(rig);
+  scene.stone_pose = pose;
+  scene.limits = limits;
+  return forward::trace_scene(stone, scene);
+}
+
+PredictionOptions test_prediction_options() {
+  PredictionOptions options;
+  options.limits = {8, 1e-5, 0.0, 200'000};
+  return options;
+}
+
+// The central ray, followed forward along each predicted beam's path, must leave through
+// the tracer's exit centroid in the tracer's exit direction: the tracer (beam polygons,
+// forward/tracer.cc) and beam_path.h (one ray, reversed then forward) are independent
+// implementations of the same reflections and refractions.
+TEST(BeamPath, CentralRayLeavesThroughTheExitCentroid) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone stone = chaton_8mm();
+  const forward::StonePose pose = tilted_pose(rig, 0.4, 30.0, Eigen::Vector3d(0.03, -0.02, 0.01));
+  const PredictionOptions options = test_prediction_options();
+  const std::vector<PredictedBeam> beams = predict_traces(stone, pose, rig, options);
+  const forward::TraceResult result = trace_on_rig(stone, pose, rig, options.limits);
+  ASSERT_GT(beams.size(), 50u);
+  std::vector<forward::Plane<double>> planes;
+  for (const forward::Facet& f : stone.facets) {
+    const Eigen::Vector3d n = pose.rig_from_stone_rotation * f.normal_in_stone;
+    planes.push_back({n, f.distance_mm + n.dot(pose.rig_from_stone_translation_mm)});
+  }
+  const double n_stone = stone.material.index_at(rig.laser.wavelength_nm);
+  double worst_point_mm = 0, worst_direction = 0;
+  for (const PredictedBeam& beam : beams) {
+    const forward::ExitBeam& exit = result.exit_beams[beam.exit_beam];
+    Ray<double> ray{beam.start_in_rig, beam.start_direction_in_rig};
+    ASSERT_TRUE(follow_path(planes, beam.path, beam.events, n_stone, &ray));
+    // The tracer's centroid is a point of the beam's central line (not always on the facet).
+    const Eigen::Vector3d offset = exit.centroid_in_rig - ray.origin_in_rig;
+    worst_point_mm = std::max(worst_point_mm, offset.cross(ray.direction_in_rig).norm());
+    worst_direction =
+        std::max(worst_direction, (ray.direction_in_rig - exit.direction_in_rig).norm());
+  }
+  EXPECT_LT(worst_point_mm, 1e-9);
+  EXPECT_LT(worst_direction, 1e-12);
+}
+
+// The predicted pixel is the trace's energy centroid in the image; the renderer
+// (calib::render_light, cells of <= 1 px, bilinear splats) computes the same quantity its
+// own way. They agree to the discretisation of both, far below a detector's precision.
+TEST(BeamPath, PredictedPixelIsTheRenderedEnergyCentroid) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone stone = chaton_8mm();
+  const PredictionOptions options = test_prediction_options();
+  const std::vector<PredictedBeam> beams = predict_traces(stone, rig.stone_pose, rig, options);
+  const forward::TraceResult result = trace_on_rig(stone, rig.stone_pose, rig, options.limits);
+  calib::RenderOptions render;
+  render.blur_sigma_px = 0.5;
+  render.max_cell_px = 0.5;
+  const calib::RenderedLight light = calib::render_light(rig, result, render);
+  double worst_px = 0;
+  int compared = 0;
+  for (const PredictedBeam& beam : beams) {
+    const calib::RenderedTrace& trace = light.traces[beam.exit_beam];
+    // Only traces wholly in the image and clear of the hole have an unclipped centroid.
+    if (!trace.pixel || trace.outside_w > 0 || trace.hole_w > 0) continue;
+    worst_px = std::max(worst_px, (*trace.pixel - beam.pixel).norm());
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
+  EXPECT_LT(worst_px, 0.01);
+}
+
+// The cost at the parameters that made the prediction is the prediction itself: with the
+// detection placed at the predicted pixel the residual vanishes (the correction closes the
+// gap between the central ray and the energy centroid exactly).
+TEST(TracePositionCost, ResidualIsZeroAtThePredictionAndJacobiansMatchNumeric) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone stone = chaton_8mm();
+  const std::vector<PredictedBeam> beams =
+      predict_traces(stone, rig.stone_pose, rig, test_prediction_options());
+  FitParameters parameters = initial_parameters(stone, 1);
+  const double n_stone = stone.material.index_at(rig.laser.wavelength_nm);
+  int checked = 0;
+  for (std::size_t b = 0; b < beams.size(); b += 7) {
+    const PredictedBeam& beam = beams[b];
+    const TracePositionCost cost(&rig, seat_base_rotation(rig, 0.0), beam, beam.pixel, 0.1,
+                                 n_stone);
+    std::unique_ptr<ceres::CostFunction> function(TracePositionCost::Create(cost));
+    std::vector<double*> blocks;
+    for (int facet : cost.facets()) {
+      blocks.push_back(parameters.normals_in_stone[facet].data());
+      blocks.push_back(&parameters.distances_mm[facet]);
+    }
+    blocks.push_back(parameters.seats[0].rotation_aa.data());
+    blocks.push_back(parameters.seats[0].offset_mm.data());
+    double residuals[2];
+    ASSERT_TRUE(function->Evaluate(blocks.data(), residuals, nullptr));
+    EXPECT_NEAR(residuals[0], 0.0, 1e-7) << beam.events;
+    EXPECT_NEAR(residuals[1], 0.0, 1e-7) << beam.events;
+
+    // Jacobians against central differences in the ambient coordinates (the manifold's
+    // plus only projects them).
+    const std::vector<int32_t>& sizes = function->parameter_block_sizes();
+    std::vector<std::vector<double>> jacobians(blocks.size());
+    std::vector<double*> jacobian_ptrs;
+    for (std::size_t k = 0; k < blocks.size(); ++k) {
+      jacobians[k].resize(2 * sizes[k]);
+      jacobian_ptrs.push_back(jacobians[k].data());
+    }
+    ASSERT_TRUE(function->Evaluate(blocks.data(), residuals, jacobian_ptrs.data()));
+    for (std::size_t k = 0; k < blocks.size(); ++k) {
+      for (int c = 0; c < sizes[k]; ++c) {
+        const double h = 1e-6;
+        const double saved = blocks[k][c];
+        double plus[2], minus[2];
+        blocks[k][c] = saved + h;
+        ASSERT_TRUE(function->Evaluate(blocks.data(), plus, nullptr));
+        blocks[k][c] = saved - h;
+        ASSERT_TRUE(function->Evaluate(blocks.data(), minus, nullptr));
+        blocks[k][c] = saved;
+        for (int r = 0; r < 2; ++r) {
+          const double numeric = (plus[r] - minus[r]) / (2 * h);
+          const double automatic = jacobians[k][r * sizes[k] + c];
+          // Central differences err by O(h^2 f'''), far below this tolerance.
+          EXPECT_NEAR(automatic, numeric, 1e-4 * std::max(1.0, std::abs(numeric)))
+              << beam.events << " block " << k << " coordinate " << c << " residual " << r;
+        }
+      }
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+}
+
+// A wedge of n = 1.5: the ray enters the bottom z = -10 along +z (normal incidence) and
+// meets the top, whose normal is tilted by tilt_rad toward +x, at incidence tilt_rad.
+std::vector<forward::Plane<double>> wedge(double tilt_rad) {
+  return {{Eigen::Vector3d(0, 0, -1), 10.0},
+          {Eigen::Vector3d(std::sin(tilt_rad), 0, std::cos(tilt_rad)), 0.0}};
+}
+
+// A path that cannot be followed is reported, never a NaN: an exit beyond the critical
+// angle, events that do not fit the path, a facet that does not exist.
+TEST(BeamPath, ImpossibleStepsAreRefused) {
+  const double critical_rad = std::asin(1.0 / 1.5);
+  const Ray<double> up{Eigen::Vector3d(0, 0, -20), Eigen::Vector3d::UnitZ()};
+  Ray<double> ray = up;
+  EXPECT_FALSE(follow_path(wedge(critical_rad + 1e-6), {0, 1}, "TT", 1.5, &ray));
+  ray = up;
+  EXPECT_FALSE(follow_path(wedge(0.3), {0, 1}, "TX", 1.5, &ray));
+  ray = up;
+  EXPECT_FALSE(follow_path(wedge(0.3), {0, 1}, "T", 1.5, &ray));
+  ray = up;
+  EXPECT_FALSE(follow_path(wedge(0.3), {0, 5}, "TT", 1.5, &ray));
+}
+
+// Just inside the critical angle the ray leaves grazing: Snell gives the exit angle
+// asin(1.5 sin(theta)), and with cos^2 of it ~ 2 tan(theta_c) x 1e-9 the exit direction's
+// component along the facet normal is tiny but finite.
+TEST(BeamPath, ExitJustBelowTheCriticalAngleIsGrazing) {
+  const double critical_rad = std::asin(1.0 / 1.5);
+  const double tilt_rad = critical_rad - 1e-9;
+  const auto planes = wedge(tilt_rad);
+  Ray<double> ray{Eigen::Vector3d(0, 0, -20), Eigen::Vector3d::UnitZ()};
+  ASSERT_TRUE(follow_path(planes, {0, 1}, "TT", 1.5, &ray));
+  const double cos_exit = ray.direction_in_rig.dot(planes[1].normal);
+  const double sin_exit = 1.5 * std::sin(tilt_rad);
+  EXPECT_NEAR(cos_exit, std::sqrt(1.0 - sin_exit * sin_exit), 1e-7);
+  EXPECT_GT(cos_exit, 0.0);
+  EXPECT_NEAR(ray.direction_in_rig.norm(), 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace facetlab::inverse

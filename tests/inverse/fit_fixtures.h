@@ -1,0 +1,124 @@
+#pragma once
+
+// Shared inputs of the inverse tests: the lab rig, a chaton and a way to perturb a stone
+// the way a real cut deviates from its CAD.
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "calib/rig.h"
+#include "calib/rig_json.h"
+#include "forward/cuts.h"
+#include "forward/material.h"
+#include "forward/stone.h"
+#include "inverse/prediction.h"
+#include "inverse/reconstruct.h"
+
+namespace facetlab::inverse::testing {
+
+inline calib::Rig lab_rig() {
+  return calib::read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
+}
+
+// An 8 mm lead-crystal chaton (17 facets): the laser (3 mm radius) lights the table and
+// the inner part of the crown.
+inline forward::Stone chaton_8mm() {
+  return forward::make_cut("chaton", {{"girdle_diameter_mm", 8.0}},
+                           *forward::named_material("lead_crystal"));
+}
+
+// Every facet normal turned by an angle uniform in [0, max_deg] about a random axis
+// perpendicular to it, every distance moved by up to +-max_mm.
+inline forward::Stone perturbed(const forward::Stone& stone, double max_deg, double max_mm,
+                                unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  forward::Stone out = stone;
+  for (forward::Facet& facet : out.facets) {
+    const Eigen::Vector3d n = facet.normal_in_stone;
+    Eigen::Vector3d axis = n.cross(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+    axis.normalize();
+    const double angle_rad = 0.5 * (unit(rng) + 1.0) * max_deg * M_PI / 180.0;
+    facet.normal_in_stone = (Eigen::AngleAxisd(angle_rad, axis) * n).normalized();
+    facet.distance_mm += max_mm * unit(rng);
+  }
+  return out;
+}
+
+// The rig's nominal pose tilted by tilt_deg about a horizontal axis at azimuth_deg and
+// shifted by offset_mm.
+inline forward::StonePose tilted_pose(const calib::Rig& rig, double tilt_deg, double azimuth_deg,
+                                      const Eigen::Vector3d& offset_mm) {
+  const double az = azimuth_deg * M_PI / 180.0;
+  const Eigen::Vector3d axis(std::cos(az), std::sin(az), 0.0);
+  forward::StonePose pose = rig.stone_pose;
+  pose.rig_from_stone_rotation =
+      Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, axis).toRotationMatrix() *
+      pose.rig_from_stone_rotation;
+  pose.rig_from_stone_translation_mm += offset_mm;
+  return pose;
+}
+
+inline double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+}
+
+struct SyntheticPhoto {
+  PhotoObservation observation;
+  int true_traces = 0;
+};
+
+// Detections made from the truth's own predicted traces (the energy centroids a perfect
+// detector would report) with Gaussian centroid noise, a fraction dropped and spurious ones
+// added at random places: the fit sees exactly the problem of a photo, without the image.
+inline SyntheticPhoto synthetic_photo(const forward::Stone& truth, const forward::StonePose& pose,
+                                      const calib::Rig& rig, double noise_px, double missing,
+                                      double spurious, unsigned seed) {
+  PredictionOptions options;
+  options.limits = {8, 1e-5, 0.0, 200'000};
+  const std::vector<PredictedBeam> beams = predict_traces(truth, pose, rig, options);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  SyntheticPhoto photo;
+  photo.observation.name = "synthetic.png";
+  photo.observation.rig = rig;
+  for (const PredictedBeam& beam : beams) {
+    if (unit(rng) < missing) continue;
+    DetectedTrace d;
+    d.pixel = beam.pixel + Eigen::Vector2d(noise(rng), noise(rng));
+    d.sigma_px = noise_px;
+    // Detector units are arbitrary; its flux errs by ~10 % (background, blur, saturation).
+    d.flux = beam.flux_w * 3.7e7 * std::exp(0.1 * noise(rng) / noise_px);
+    photo.observation.detected.push_back(d);
+    ++photo.true_traces;
+  }
+  const int extra = static_cast<int>(spurious * photo.true_traces);
+  for (int k = 0; k < extra; ++k) {
+    DetectedTrace d;
+    d.pixel = Eigen::Vector2d(50 + 1900 * unit(rng), 50 + 1900 * unit(rng));
+    d.sigma_px = noise_px;
+    d.flux = 3.7e7 * beams.front().flux_w * std::pow(10.0, -4.0 * unit(rng));
+    photo.observation.detected.push_back(d);
+  }
+  std::shuffle(photo.observation.detected.begin(), photo.observation.detected.end(), rng);
+  return photo;
+}
+
+inline double worst_rig_normal_error_deg(const ReconstructResult& fit, const forward::Stone& truth,
+                                         const forward::StonePose& true_pose) {
+  double worst = 0;
+  for (std::size_t i = 0; i < truth.facets.size(); ++i) {
+    const Eigen::Vector3d fitted =
+        fit.fitted_pose[0].rig_from_stone_rotation * fit.fitted.facets[i].normal_in_stone;
+    const Eigen::Vector3d real =
+        true_pose.rig_from_stone_rotation * truth.facets[i].normal_in_stone;
+    worst = std::max(worst, angle_deg(fitted, real));
+  }
+  return worst;
+}
+
+}  // namespace facetlab::inverse::testing
