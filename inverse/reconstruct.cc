@@ -408,6 +408,31 @@ void reset_held_to_prior(const std::set<const double*>& held, const FitParameter
   }
 }
 
+// A first estimate of log10(detected / predicted flux) per photo that needs no matching:
+// the brightest traces of the two lists, rank by rank (the median of the top ranks' log
+// ratios). Facet errors reorder traces of similar flux, which barely moves the median.
+std::vector<double> rank_flux_scales(const std::vector<std::vector<PredictedBeam>>& predicted,
+                                     const std::vector<PhotoObservation>& photos) {
+  constexpr std::size_t kTopRanks = 20;
+  std::vector<double> scales;
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    std::vector<double> predicted_w, detected;
+    for (const PredictedBeam& b : predicted[p])
+      if (b.flux_w > 0) predicted_w.push_back(b.flux_w);
+    for (const DetectedTrace& d : photos[p].detected)
+      if (d.flux > 0) detected.push_back(d.flux);
+    std::sort(predicted_w.rbegin(), predicted_w.rend());
+    std::sort(detected.rbegin(), detected.rend());
+    const std::size_t n = std::min({kTopRanks, predicted_w.size(), detected.size()});
+    if (n == 0) return {};  // no flux information: let the matcher estimate
+    std::vector<double> ratios;
+    for (std::size_t k = 0; k < n; ++k) ratios.push_back(std::log10(detected[k] / predicted_w[k]));
+    std::nth_element(ratios.begin(), ratios.begin() + n / 2, ratios.end());
+    scales.push_back(ratios[n / 2]);
+  }
+  return scales;
+}
+
 struct FitState {
   FitParameters parameters;
   std::vector<double> flux_scales;  // per photo; empty until a pass after the first matched
@@ -455,7 +480,7 @@ RoundMatches run_passes(const PassContext& c, int round,
     c.progress(
         format_round(round, pass, gate_px, matches, rms_px(matches.matched, *c.photos), outcome));
     // After a fit the matched pairs are the best evidence of the flux scale.
-    if (!first_pass || round > 0) state->flux_scales = matches.log10_flux_scales;
+    if (matches.matched.size() >= 10) state->flux_scales = matches.log10_flux_scales;
   }
   return matches;
 }
@@ -539,7 +564,10 @@ ReconstructResult reconstruct(const forward::Stone& cad,
     const RoundPlan plan = round_plan(options, round);
     const std::vector<std::vector<PredictedBeam>> simulated =
         simulate(cad, state.parameters, photos, options);
-    if (round == 0) cad_prediction = simulated;
+    if (round == 0) {
+      cad_prediction = simulated;
+      state.flux_scales = rank_flux_scales(simulated, photos);
+    }
     const std::vector<std::vector<PredictedBeam>> beams =
         select_beams(simulated, plan.max_events, plan.max_traces);
     const FitParameters before = state.parameters;

@@ -72,7 +72,9 @@ struct ReconstructOptions {
   // Before the last gate, matches may still be wrong: a Cauchy loss of gate / this, in px,
   // keeps a wrong one from pulling the fit.
   double early_loss_fraction = 4.0;
-  double min_sigma_px = 0.05;  // floor under the detector's centroid sigma
+  // Floor under the detector's centroid sigma: on real photos overlapping traces and the
+  // polygon shapes leave ~0.3 px errors that the detector's own sigma does not include.
+  double min_sigma_px = 0.3;
   bool fit_distances = true;
   // Parameters whose posterior sigma exceeds this fraction of the prior sigma are "not
   // determined by the photos" and held at their prior value in the final pass.

@@ -5,7 +5,9 @@
 #include <iostream>
 
 #include "forward/error.h"
+#include "tools/compare_command.h"
 #include "tools/detect_command.h"
+#include "tools/reconstruct_command.h"
 #include "tools/render_command.h"
 #include "tools/stone_command.h"
 #include "tools/trace_command.h"
@@ -22,6 +24,8 @@ int run(int argc, char** argv) {
   add_trace_command(app);
   add_render_command(app);
   add_detect_command(app);
+  add_reconstruct_command(app);
+  add_compare_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

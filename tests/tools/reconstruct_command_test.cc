@@ -1,0 +1,109 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "calib/rig_json.h"
+#include "forward/atomic_file.h"
+#include "forward/json_access.h"
+#include "forward/stone_file.h"
+#include "inverse/stone_comparison.h"
+#include "tests/tools/run_cli.h"
+
+namespace facetlab {
+namespace {
+
+const std::string kSource = FACETLAB_SOURCE_DIR;
+const std::string kDemo = kSource + "/testdata/demo/";
+const std::string kRig = kSource + "/testdata/rigs/lab_plane.json";
+
+std::string temp_dir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("facetlab_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+forward::StonePose pose_from_fit(const nlohmann::json& fitted) {
+  const auto& p = fitted.at("fit").at("poses").at(0);
+  forward::StonePose pose;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) pose.rig_from_stone_rotation(r, c) = p.at("R").at(r).at(c);
+  for (int k = 0; k < 3; ++k) pose.rig_from_stone_translation_mm[k] = p.at("t").at(k);
+  return pose;
+}
+
+// Issue 6's chaton target on a rendered photo with noise (testdata/demo/README.md): the
+// facets were off by up to 0.5 deg and 20 um and the stone tilted 0.4 deg and 40 um off
+// centre; every facet normal must come back within 0.02 deg (in the rig frame, the frame
+// the photo measures). Distances are reported with their sigmas; positions determine them
+// only to tens of micrometres, which is what the prior allows (docs/reconstruction.md).
+TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
+  const std::string dir = temp_dir("reconstruct_demo");
+  const test::CliRun run = test::facetlab(
+      "reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + " --stone " + kDemo +
+      "chaton_8mm_cad.json --out " + dir + "/fitted.json --report " + dir + "/report.html");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("round 1.1"), std::string::npos) << "progress lines on stderr";
+  const std::string text = read_text_file(dir + "/fitted.json");
+  const nlohmann::json fitted = parse_json_text(text, "fitted.json");
+  EXPECT_LT(fitted.at("fit").at("rms_px").get<double>(), 0.6);
+  EXPECT_GT(fitted.at("fit").at("matched").get<int>(), 100);
+  const forward::Stone stone = forward::read_stone_file(dir + "/fitted.json");
+  const forward::Stone truth = forward::read_stone_file(kDemo + "chaton_8mm_truth.json");
+  const forward::StonePose truth_pose =
+      calib::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose;
+  const inverse::StoneDifference d =
+      inverse::compare_in_rig(stone, pose_from_fit(fitted), truth, truth_pose);
+  EXPECT_EQ(d.facets.size(), 17u);
+  EXPECT_LT(d.worst_normal_deg, 0.02);
+  EXPECT_LT(d.worst_distance_mm, 0.1);  // within two prior sigmas
+  const std::string html = read_text_file(dir + "/report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+
+  // compare prints the same worst normal.
+  const test::CliRun compare =
+      test::facetlab("compare " + dir + "/fitted.json " + kDemo + "chaton_8mm_truth.json " +
+                     "--reference-rig " + kDemo + "lab_plane_truth_pose.json");
+  ASSERT_EQ(compare.exit_code, 0) << compare.out;
+  char worst[64];
+  std::snprintf(worst, sizeof worst, "worst normal %.4f deg", d.worst_normal_deg);
+  EXPECT_NE(compare.out.find(worst), std::string::npos) << compare.out;
+}
+
+TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
+  const std::string dir = temp_dir("reconstruct_bad");
+  const std::string out = dir + "/fitted.json";
+  const std::string stone = " --stone " + kDemo + "chaton_8mm_cad.json --out " + out;
+  // A photo that does not exist.
+  test::CliRun run =
+      test::facetlab("reconstruct --photo " + dir + "/missing.png --rig " + kRig + stone);
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("missing.png"), std::string::npos) << run.out;
+  // Two photos, three rigs.
+  run = test::facetlab("reconstruct --photo a.png --photo b.png --rig " + kRig + " --rig " + kRig +
+                       " --rig " + kRig + stone);
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("one --rig for all photos or one per --photo"), std::string::npos);
+  // A nonsensical prior.
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
+                       " --prior-normal-deg -1");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("--prior-normal-deg"), std::string::npos) << run.out;
+  // Detections that match nothing: a detections JSON with one far-off trace.
+  write_file_atomically(dir + "/far.json",
+                        R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"
+                        R"( "saturated": false}]})");
+  run = test::facetlab("reconstruct --photo " + dir + "/far.json --rig " + kRig + stone);
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  // A detections JSON with a broken trace names the place.
+  write_file_atomically(dir + "/broken.json", R"({"traces": [{"pixel": [3], "sigma_px": 0.1}]})");
+  run = test::facetlab("reconstruct --photo " + dir + "/broken.json --rig " + kRig + stone);
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("broken.json: /traces/0/pixel"), std::string::npos) << run.out;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace facetlab

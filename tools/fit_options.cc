@@ -1,0 +1,75 @@
+#include "tools/fit_options.h"
+
+#include <cmath>
+
+#include "forward/error.h"
+
+namespace facetlab::cli {
+
+void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
+  command
+      ->add_option("--prior-normal-deg", o->prior.facet_normal_deg,
+                   "CAD tolerance of a facet's normal (one sigma, deg)")
+      ->capture_default_str();
+  command
+      ->add_option("--prior-distance-mm", o->prior.facet_distance_mm,
+                   "CAD tolerance of a facet's distance (one sigma, mm)")
+      ->capture_default_str();
+  command
+      ->add_option("--prior-tilt-deg", o->prior.seat_tilt_deg,
+                   "Tolerance of the stone's rotation on its seat (one sigma, deg)")
+      ->capture_default_str();
+  command
+      ->add_option("--prior-offset-mm", o->prior.seat_offset_mm,
+                   "Tolerance of the stone's position on its seat (one sigma, mm)")
+      ->capture_default_str();
+  command->add_flag("!--no-distances", o->fit_distances,
+                    "Hold facet distances at the CAD (fit normals and the seat only)");
+  command->add_option("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most")
+      ->capture_default_str();
+  command
+      ->add_option("--max-depth", o->trace_limits.max_depth,
+                   "Tracer: interactions followed per beam")
+      ->capture_default_str();
+  command
+      ->add_option("--min-flux-rel", o->trace_limits.min_flux_rel,
+                   "Tracer: beams below this fraction of the laser's flux are dropped")
+      ->capture_default_str();
+  command
+      ->add_option("--min-predicted-flux-rel", o->min_predicted_flux_rel,
+                   "Predicted traces dimmer than this fraction of the brightest are not matched")
+      ->capture_default_str();
+  command
+      ->add_option("--final-gate-px", o->gate_schedule_px.back(),
+                   "Matching gate of the last rounds (px)")
+      ->capture_default_str();
+  command
+      ->add_option("--max-solver-iterations", o->max_solver_iterations,
+                   "Ceres iterations per fit at most")
+      ->capture_default_str();
+  command->add_option("--gamma", d->gamma, "Photo linearisation: linear = (code/full)^gamma")
+      ->capture_default_str();
+  command->add_option("--min-snr", d->min_snr, "Detection: matched-filter SNR a trace must reach")
+      ->capture_default_str();
+}
+
+void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSettings& d) {
+  auto positive = [](double value, const char* flag) {
+    if (!(value > 0) || !std::isfinite(value))
+      throw InputError(located(flag, std::to_string(value), "must be a finite number > 0"));
+  };
+  positive(o.prior.facet_normal_deg, "--prior-normal-deg");
+  positive(o.prior.facet_distance_mm, "--prior-distance-mm");
+  positive(o.prior.seat_tilt_deg, "--prior-tilt-deg");
+  positive(o.prior.seat_offset_mm, "--prior-offset-mm");
+  positive(o.trace_limits.min_flux_rel, "--min-flux-rel");
+  positive(o.min_predicted_flux_rel, "--min-predicted-flux-rel");
+  positive(o.gate_schedule_px.back(), "--final-gate-px");
+  positive(d.gamma, "--gamma");
+  positive(d.min_snr, "--min-snr");
+  if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
+  if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
+  if (o.max_solver_iterations < 1) throw InputError("--max-solver-iterations: must be at least 1");
+}
+
+}  // namespace facetlab::cli

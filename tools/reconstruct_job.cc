@@ -1,0 +1,112 @@
+#include "tools/reconstruct_job.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+
+#include "calib/rig_json.h"
+#include "forward/atomic_file.h"
+#include "forward/error.h"
+#include "forward/json_access.h"
+#include "forward/stone_file.h"
+#include "inverse/fit_json.h"
+#include "inverse/report_html.h"
+#include "vision/detect_photo.h"
+
+namespace facetlab::cli {
+namespace {
+
+bool has_json_extension(const std::string& path) {
+  if (path.size() < 5) return false;
+  std::string tail = path.substr(path.size() - 5);
+  std::transform(tail.begin(), tail.end(), tail.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return tail == ".json";
+}
+
+std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const calib::Rig& rig,
+                                                    const DetectionSettings& settings) {
+  vision::DetectPhotoRequest request;
+  request.photo_bytes = read_text_file(path);
+  request.photo_name = path;
+  request.linearisation.gamma = settings.gamma;
+  request.detect.min_snr = settings.min_snr;
+  request.detect.grow_snr = std::min(request.detect.grow_snr, 0.5 * settings.min_snr);
+  const vision::DetectPhotoResult detected = vision::detect_photo(request, rig);
+  std::vector<inverse::DetectedTrace> traces;
+  for (std::size_t i = 0; i < detected.detections.traces.size(); ++i) {
+    const vision::Trace& t = detected.detections.traces[i];
+    inverse::DetectedTrace trace;
+    trace.pixel = Eigen::Vector2d(t.u, t.v);
+    trace.sigma_px = t.sigma_px;
+    trace.flux = t.flux;
+    trace.saturated = t.saturated;
+    for (const vision::Protrusion& p : detected.protrusions[i])
+      trace.protrusion_angles_rad.push_back(p.angle_rad);
+    traces.push_back(trace);
+  }
+  return traces;
+}
+
+std::string default_title(const ReconstructJob& job) {
+  std::string title = "facetlab reconstruct: " + job.stone + " from";
+  for (const PhotoInput& p : job.photos) title += " " + p.path;
+  return title;
+}
+
+}  // namespace
+
+std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path) {
+  const nlohmann::json document = parse_json_text(read_text_file(path), path);
+  const JsonPlace root(path, document);
+  const JsonPlace traces = root["traces"];
+  traces.require_array();
+  std::vector<inverse::DetectedTrace> out;
+  for (std::size_t i = 0; i < traces.size(); ++i) {
+    const JsonPlace t = traces[i];
+    inverse::DetectedTrace trace;
+    const std::vector<double> pixel = t["pixel"].numbers();
+    if (pixel.size() != 2) t["pixel"].fail("must be [u, v]");
+    trace.pixel = Eigen::Vector2d(pixel[0], pixel[1]);
+    trace.sigma_px = t["sigma_px"].number();
+    if (trace.sigma_px < 0) t["sigma_px"].fail("must be >= 0");
+    trace.flux = t["flux"].number();
+    trace.saturated = t["saturated"].boolean();
+    if (t.has("protrusions")) {
+      const JsonPlace protrusions = t["protrusions"];
+      protrusions.require_array();
+      for (std::size_t k = 0; k < protrusions.size(); ++k)
+        trace.protrusion_angles_rad.push_back(protrusions[k]["angle_deg"].number() * M_PI / 180.0);
+    }
+    out.push_back(trace);
+  }
+  return out;
+}
+
+ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
+  if (job.photos.empty()) throw InputError("reconstruct: give at least one --photo");
+  const forward::Stone cad = forward::read_stone_file(job.stone);
+  std::vector<inverse::PhotoObservation> observations;
+  for (const PhotoInput& photo : job.photos) {
+    inverse::PhotoObservation observation;
+    observation.name = photo.path;
+    observation.rig = calib::read_rig_file(photo.rig);
+    observation.turn_deg = photo.turn_deg;
+    observation.detected = has_json_extension(photo.path)
+                               ? read_detections_file(photo.path)
+                               : detect_in_photo(photo.path, observation.rig, job.detection);
+    if (job.options.progress)
+      job.options.progress(photo.path + ": " + std::to_string(observation.detected.size()) +
+                           " traces detected");
+    observations.push_back(std::move(observation));
+  }
+  ReconstructJobOutput output;
+  output.result = inverse::reconstruct(cad, observations, job.options);
+  output.fitted_json = dump_json(inverse::fitted_stone_json(output.result, job.options));
+  output.report_html = inverse::reconstruct_report_html(
+      output.result, job.report_title.empty() ? default_title(job) : job.report_title);
+  output.summary = inverse::format_fit_summary(output.result);
+  return output;
+}
+
+}  // namespace facetlab::cli
