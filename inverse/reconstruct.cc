@@ -11,6 +11,7 @@
 #include <set>
 
 #include "forward/error.h"
+#include "inverse/facet_tiers.h"
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
 #include "inverse/fit_results.h"
@@ -213,6 +214,7 @@ struct ProblemSetup {
   const ReconstructOptions* options;
   std::set<const double*> held;  // blocks held constant at their prior value
   double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
+  FacetTiers tiers;              // for the coarse model of the first passes
 };
 
 void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
@@ -234,16 +236,26 @@ void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem*
   }
 }
 
+ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px) {
+  const ReconstructOptions& o = *setup.options;
+  if (setup.cauchy_scale_px > 0)
+    return new ceres::CauchyLoss(std::max(o.huber_scale_px, setup.cauchy_scale_px / sigma_px));
+  return new ceres::HuberLoss(o.huber_scale_px);
+}
+
+TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m) {
+  const PhotoObservation& photo = (*setup.photos)[m.photo];
+  const DetectedTrace& detected = photo.detected[m.detected];
+  const double sigma_px = std::max(setup.options->min_sigma_px, detected.sigma_px);
+  const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
+  return TracePositionCost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
+                           detected.pixel, sigma_px, n_stone);
+}
+
 void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
                          const Blocks& blocks, ceres::Problem* problem) {
-  const ReconstructOptions& o = *setup.options;
   for (const MatchedTrace& m : matched) {
-    const PhotoObservation& photo = (*setup.photos)[m.photo];
-    const DetectedTrace& detected = photo.detected[m.detected];
-    const double sigma_px = std::max(o.min_sigma_px, detected.sigma_px);
-    const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
-    const TracePositionCost cost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
-                                 detected.pixel, sigma_px, n_stone);
+    const TracePositionCost cost = position_cost(setup, m);
     std::vector<double*> parameter_blocks;
     for (int facet : cost.facets()) {
       parameter_blocks.push_back(blocks.normals[facet]);
@@ -255,12 +267,8 @@ void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTra
     // angle) cannot give a residual: leave the trace out until the next simulation.
     double residual[2];
     if (!cost(parameter_blocks.data(), residual)) continue;
-    ceres::LossFunction* loss =
-        setup.cauchy_scale_px > 0
-            ? static_cast<ceres::LossFunction*>(new ceres::CauchyLoss(
-                  std::max(o.huber_scale_px, setup.cauchy_scale_px / sigma_px)))
-            : new ceres::HuberLoss(o.huber_scale_px);
-    problem->AddResidualBlock(TracePositionCost::Create(cost), loss, parameter_blocks);
+    problem->AddResidualBlock(TracePositionCost::Create(cost), trace_loss(setup, cost.sigma_px()),
+                              parameter_blocks);
   }
 }
 
@@ -300,6 +308,55 @@ SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& m
   if (covariance)
     *covariance = compute_fit_covariance(&problem, blocks.normals, blocks.distances,
                                          blocks.seat_rotations, blocks.seat_offsets);
+  return outcome;
+}
+
+// The coarse fit: one slope change per tier (inverse/facet_tiers.h) and the seat poses,
+// from the current tier angles; the facets' normals then follow the tiers.
+SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                         std::vector<double>* tier_angles_rad, FitParameters* parameters) {
+  ceres::Problem problem;
+  const Blocks blocks = blocks_of(parameters);
+  const PriorSigmas& s = setup.options->prior;
+  for (int t = 0; t < setup.tiers.tiers; ++t) {
+    problem.AddResidualBlock(BlockPrior<1>::Create({0.0}, s.facet_normal_deg / kDegPerRad), nullptr,
+                             &(*tier_angles_rad)[t]);
+  }
+  // A flat tier (table, culet) has no slope to change: tilting it is the seat's tilt.
+  for (std::size_t i = 0; i < setup.tiers.tier_of_facet.size(); ++i)
+    if (std::abs(setup.tiers.cad_normal[i].z()) > 1.0 - 1e-12)
+      problem.SetParameterBlockConstant(&(*tier_angles_rad)[setup.tiers.tier_of_facet[i]]);
+  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
+    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
+                             nullptr, blocks.seat_rotations[p]);
+    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
+                             blocks.seat_offsets[p]);
+  }
+  for (const MatchedTrace& m : matched) {
+    const TracePositionCost position = position_cost(setup, m);
+    const TierTiltCost cost(position, &setup.tiers);
+    std::vector<double*> parameter_blocks;
+    for (int tier : cost.tiers()) parameter_blocks.push_back(&(*tier_angles_rad)[tier]);
+    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
+    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
+    double residual[2];
+    if (!cost(parameter_blocks.data(), residual)) continue;
+    problem.AddResidualBlock(TierTiltCost::Create(cost), trace_loss(setup, position.sigma_px()),
+                             parameter_blocks);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = setup.options->max_solver_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  SolveOutcome outcome;
+  outcome.iterations = static_cast<int>(summary.iterations.size());
+  outcome.usable = summary.IsSolutionUsable();
+  const std::vector<Eigen::Vector3d> normals = tier_normals(setup.tiers, *tier_angles_rad);
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    parameters->normals_in_stone[i] = {normals[i].x(), normals[i].y(), normals[i].z()};
   return outcome;
 }
 
@@ -435,7 +492,8 @@ std::vector<double> rank_flux_scales(const std::vector<std::vector<PredictedBeam
 
 struct FitState {
   FitParameters parameters;
-  std::vector<double> flux_scales;  // per photo; empty until a pass after the first matched
+  std::vector<double> tier_angles_rad;  // the coarse model's, while it is used
+  std::vector<double> flux_scales;      // per photo; empty until a pass after the first matched
 };
 
 // How the first pass of a round matches.
@@ -474,8 +532,15 @@ RoundMatches run_passes(const PassContext& c, int round,
       throw InputError("reconstruct: no predicted trace matches a detected one within " +
                        std::to_string(gate_px) + " px: is the rig or the stone the right one?");
     const FitParameters start = state->parameters;
-    const SolveOutcome outcome = solve(*c.setup, matches.matched, &state->parameters, nullptr);
-    if (!outcome.usable) state->parameters = start;
+    const std::vector<double> start_tiers = state->tier_angles_rad;
+    const bool coarse = round == 0 && pass < o.coarse_passes;
+    const SolveOutcome outcome =
+        coarse ? solve_tiers(*c.setup, matches.matched, &state->tier_angles_rad, &state->parameters)
+               : solve(*c.setup, matches.matched, &state->parameters, nullptr);
+    if (!outcome.usable) {
+      state->parameters = start;
+      state->tier_angles_rad = start_tiers;
+    }
     c.result->solver_iterations += outcome.iterations;
     c.progress(
         format_round(round, pass, gate_px, matches, rms_px(matches.matched, *c.photos), outcome));
@@ -552,9 +617,9 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   };
 
   const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
-  ProblemSetup setup{&photos, &cad, &prior, &options, {}};
+  ProblemSetup setup{&photos, &cad, &prior, &options, {}, 0.0, facet_tiers(cad)};
 
-  FitState state{prior, {}};
+  FitState state{prior, std::vector<double>(setup.tiers.tiers, 0.0), {}};
   RoundMatches matches;
   std::vector<std::vector<PredictedBeam>> cad_prediction;
   std::vector<MatchedTrace> previous;

@@ -67,6 +67,10 @@ struct ReconstructOptions {
   // The first round is tried with up to this many matching variants (1-4); the one that
   // explains the most detections is kept.
   int first_round_variants = 4;
+  // The first round's first passes fit one slope change per tier of facets tied by
+  // symmetry (inverse/facet_tiers.h) and the seat, before every facet is set free: few
+  // parameters cannot bend to fit the wrong matches of a first match.
+  int coarse_passes = 0;
   int max_rounds = 8;           // simulate/match/fit rounds
   double huber_scale_px = 2.0;  // robust loss on position residuals, in detector sigmas
   // Before the last gate, matches may still be wrong: a Cauchy loss of gate / this, in px,

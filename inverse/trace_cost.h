@@ -18,9 +18,39 @@
 
 #include "calib/rig.h"
 #include "inverse/beam_path.h"
+#include "inverse/facet_tiers.h"
 #include "inverse/prediction.h"
 
 namespace facetlab::inverse {
+
+// The pixel where the beam's central ray lands, plus the beam's correction (its energy
+// centroid's offset), for the facets of its path given as planes in the stone frame
+// (indexed by facet; only the path's entries are read) and the photo's seat pose.
+template <typename T>
+bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
+                const PredictedBeam& beam, double n_stone,
+                const std::vector<forward::Plane<T>>& planes_in_stone, const T* seat_aa,
+                const T* seat_offset, Eigen::Matrix<T, 2, 1>* pixel) {
+  const Vec3<T> translation_mm = rig.stone_pose.rig_from_stone_translation_mm.cast<T>() +
+                                 Vec3<T>(seat_offset[0], seat_offset[1], seat_offset[2]);
+  std::vector<forward::Plane<T>> planes(planes_in_stone.size());
+  for (int facet : beam.path) {
+    forward::Plane<T> seated;
+    seated.normal = base_rotation.cast<T>() * planes_in_stone[facet].normal;
+    seated.distance_mm = planes_in_stone[facet].distance_mm;
+    planes[facet] = plane_in_rig(seated, seat_aa, translation_mm);
+  }
+  Ray<T> ray{beam.start_in_rig.cast<T>(), beam.start_direction_in_rig.cast<T>()};
+  if (!follow_path(planes, beam.path, beam.events, T(n_stone), &ray)) return false;
+  Vec3<T> on_screen;
+  if (!calib::screen_point_from_ray<T>(rig.screen, ray.origin_in_rig, ray.direction_in_rig,
+                                       &on_screen))
+    return false;
+  if (!calib::pixel_from_screen_point<T>(rig, on_screen, pixel)) return false;
+  (*pixel)[0] += beam.correction_px.x();
+  (*pixel)[1] += beam.correction_px.y();
+  return true;
+}
 
 class TracePositionCost {
  public:
@@ -42,34 +72,29 @@ class TracePositionCost {
 
   // The distinct facets of the path, in parameter-block order.
   const std::vector<int>& facets() const { return facets_; }
+  const calib::Rig& rig() const { return *rig_; }
+  const Eigen::Matrix3d& base_rotation() const { return base_rotation_; }
+  const PredictedBeam& beam() const { return beam_; }
+  const Eigen::Vector2d& detected_px() const { return detected_px_; }
+  double sigma_px() const { return sigma_px_; }
+  double n_stone() const { return n_stone_; }
 
   template <typename T>
   bool operator()(T const* const* parameters, T* residuals) const {
     using std::sqrt;
-    const T* seat_aa = parameters[2 * facets_.size()];
-    const T* seat_offset = parameters[2 * facets_.size() + 1];
-    const Vec3<T> translation_mm = rig_->stone_pose.rig_from_stone_translation_mm.cast<T>() +
-                                   Vec3<T>(seat_offset[0], seat_offset[1], seat_offset[2]);
     std::vector<forward::Plane<T>> planes(max_facet_ + 1);
     for (std::size_t k = 0; k < facets_.size(); ++k) {
       const T* n = parameters[2 * k];
       Vec3<T> normal_in_stone(n[0], n[1], n[2]);
-      normal_in_stone /= sqrt(normal_in_stone.squaredNorm());
-      forward::Plane<T> seated;
-      seated.normal = base_rotation_.cast<T>() * normal_in_stone;
-      seated.distance_mm = parameters[2 * k + 1][0];
-      planes[facets_[k]] = plane_in_rig(seated, seat_aa, translation_mm);
+      planes[facets_[k]].normal = normal_in_stone / sqrt(normal_in_stone.squaredNorm());
+      planes[facets_[k]].distance_mm = parameters[2 * k + 1][0];
     }
-    Ray<T> ray{beam_.start_in_rig.cast<T>(), beam_.start_direction_in_rig.cast<T>()};
-    if (!follow_path(planes, beam_.path, beam_.events, T(n_stone_), &ray)) return false;
-    Vec3<T> on_screen;
-    if (!calib::screen_point_from_ray<T>(rig_->screen, ray.origin_in_rig, ray.direction_in_rig,
-                                         &on_screen))
-      return false;
     Eigen::Matrix<T, 2, 1> pixel;
-    if (!calib::pixel_from_screen_point<T>(*rig_, on_screen, &pixel)) return false;
-    residuals[0] = (pixel[0] + beam_.correction_px.x() - detected_px_.x()) / sigma_px_;
-    residuals[1] = (pixel[1] + beam_.correction_px.y() - detected_px_.y()) / sigma_px_;
+    if (!beam_pixel(*rig_, base_rotation_, beam_, n_stone_, planes, parameters[2 * facets_.size()],
+                    parameters[2 * facets_.size() + 1], &pixel))
+      return false;
+    residuals[0] = (pixel[0] - detected_px_.x()) / sigma_px_;
+    residuals[1] = (pixel[1] - detected_px_.y()) / sigma_px_;
     return true;
   }
 
@@ -97,6 +122,65 @@ class TracePositionCost {
   double n_stone_;
   std::vector<int> facets_;
   int max_facet_ = 0;
+};
+
+// The same residual with the facets tied by symmetry (the coarse model of a first round):
+// every facet of a tier (inverse/facet_tiers.h) turns its slope by the tier's one angle,
+// n = cos(a) n_cad + sin(a) e_slope, at its CAD distance. Blocks: for each distinct tier
+// of the path its angle (1, rad); then the seat rotation (3) and offset (3).
+class TierTiltCost {
+ public:
+  TierTiltCost(const TracePositionCost& position, const FacetTiers* tiers)
+      : position_(position), tiers_(tiers) {
+    for (int facet : position.facets()) {
+      const int tier = tiers->tier_of_facet[facet];
+      if (std::find(tiers_used_.begin(), tiers_used_.end(), tier) == tiers_used_.end())
+        tiers_used_.push_back(tier);
+    }
+  }
+
+  const std::vector<int>& tiers() const { return tiers_used_; }
+
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residuals) const {
+    using std::cos;
+    using std::sin;
+    const std::vector<int>& facets = position_.facets();
+    const int max_facet = *std::max_element(facets.begin(), facets.end());
+    std::vector<forward::Plane<T>> planes(max_facet + 1);
+    for (int facet : facets) {
+      const int slot = static_cast<int>(
+          std::find(tiers_used_.begin(), tiers_used_.end(), tiers_->tier_of_facet[facet]) -
+          tiers_used_.begin());
+      const T& angle = parameters[slot][0];
+      planes[facet].normal = cos(angle) * tiers_->cad_normal[facet].cast<T>() +
+                             sin(angle) * tiers_->slope_direction[facet].cast<T>();
+      planes[facet].distance_mm = T(tiers_->cad_distance_mm[facet]);
+    }
+    Eigen::Matrix<T, 2, 1> pixel;
+    const std::size_t n = tiers_used_.size();
+    if (!beam_pixel(position_.rig(), position_.base_rotation(), position_.beam(),
+                    position_.n_stone(), planes, parameters[n], parameters[n + 1], &pixel))
+      return false;
+    residuals[0] = (pixel[0] - position_.detected_px().x()) / position_.sigma_px();
+    residuals[1] = (pixel[1] - position_.detected_px().y()) / position_.sigma_px();
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const TierTiltCost& cost) {
+    auto* function =
+        new ceres::DynamicAutoDiffCostFunction<TierTiltCost, 4>(new TierTiltCost(cost));
+    for (std::size_t k = 0; k < cost.tiers_used_.size(); ++k) function->AddParameterBlock(1);
+    function->AddParameterBlock(3);
+    function->AddParameterBlock(3);
+    function->SetNumResiduals(2);
+    return function;
+  }
+
+ private:
+  TracePositionCost position_;
+  const FacetTiers* tiers_;
+  std::vector<int> tiers_used_;
 };
 
 }  // namespace facetlab::inverse

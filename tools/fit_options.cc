@@ -69,6 +69,7 @@ void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSett
   positive(d.min_snr, "--min-snr");
   if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
   if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
+  if (o.coarse_passes < 0) throw InputError("--coarse-passes: must be >= 0");
   if (o.max_solver_iterations < 1) throw InputError("--max-solver-iterations: must be at least 1");
 }
 

@@ -36,6 +36,57 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
   EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.02);
 }
 
+// The same with the first passes tied by symmetry (one slope per tier of facets): the
+// coarse model hands over to the free facets and the target is still met.
+TEST(Reconstruct, ChatonWithTierTiedFirstPasses) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone cad = chaton_8mm();
+  const forward::Stone truth = perturbed(cad, 0.5, 0.02, 12);
+  const forward::StonePose pose = tilted_pose(rig, 0.4, 200.0, Eigen::Vector3d(-0.04, 0.02, 0.01));
+  const testing::SyntheticPhoto photo =
+      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 9);
+  ReconstructOptions options;
+  options.coarse_passes = 2;
+  const ReconstructResult fit = reconstruct(cad, {photo.observation}, options);
+  EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.02);
+}
+
+// Two photos of the same stone, turned 22.5 deg on its seat between them, fitted jointly:
+// one set of facets, one seat pose per photo; both poses and all facets come back.
+TEST(Reconstruct, TwoPhotosOfATurnedStoneFittedJointly) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone cad = chaton_8mm();
+  const forward::Stone truth = perturbed(cad, 0.5, 0.02, 13);
+  std::vector<PhotoObservation> photos;
+  std::vector<forward::StonePose> poses;
+  for (int p = 0; p < 2; ++p) {
+    const double turn_deg = 22.5 * p;
+    forward::StonePose pose =
+        tilted_pose(rig, 0.3 + 0.2 * p, 60.0 + 90.0 * p, Eigen::Vector3d(0.03 * p, -0.02, 0.0));
+    pose.rig_from_stone_rotation =
+        pose.rig_from_stone_rotation *
+        Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    testing::SyntheticPhoto photo =
+        testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 20 + p);
+    photo.observation.turn_deg = turn_deg;
+    photos.push_back(photo.observation);
+    poses.push_back(pose);
+  }
+  const ReconstructResult fit = reconstruct(cad, photos, {});
+  ASSERT_EQ(fit.fitted_pose.size(), 2u);
+  for (int p = 0; p < 2; ++p) {
+    double worst = 0;
+    for (std::size_t i = 0; i < truth.facets.size(); ++i) {
+      const Eigen::Vector3d fitted =
+          fit.fitted_pose[p].rig_from_stone_rotation * fit.fitted.facets[i].normal_in_stone;
+      const Eigen::Vector3d real =
+          poses[p].rig_from_stone_rotation * truth.facets[i].normal_in_stone;
+      worst = std::max(worst, testing::angle_deg(fitted, real));
+    }
+    EXPECT_LT(worst, 0.02) << "photo " << p + 1;
+  }
+}
+
 TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
