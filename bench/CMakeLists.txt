@@ -2,7 +2,7 @@ file(GLOB facetlab_bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 foreach(source ${facetlab_bench_sources})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE facetlab_forward facetlab_calib facetlab_vision facetlab_inverse benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE facetlab_forward facetlab_calib facetlab_vision facetlab_inverse facetlab_cli benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE FACETLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   facetlab_project_target(${name})
 endforeach()

@@ -24,6 +24,14 @@ bool has_json_extension(const std::string& path) {
   return tail == ".json";
 }
 
+std::string default_title(const ReconstructJob& job) {
+  std::string title = "facetlab reconstruct: " + job.stone + " from";
+  for (const PhotoInput& p : job.photos) title += " " + p.path;
+  return title;
+}
+
+}  // namespace
+
 std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const calib::Rig& rig,
                                                     const DetectionSettings& settings) {
   vision::DetectPhotoRequest request;
@@ -47,14 +55,6 @@ std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, con
   }
   return traces;
 }
-
-std::string default_title(const ReconstructJob& job) {
-  std::string title = "facetlab reconstruct: " + job.stone + " from";
-  for (const PhotoInput& p : job.photos) title += " " + p.path;
-  return title;
-}
-
-}  // namespace
 
 std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path) {
   const nlohmann::json document = parse_json_text(read_text_file(path), path);

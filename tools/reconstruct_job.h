@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/rig.h"
 #include "inverse/reconstruct.h"
 
 namespace facetlab::cli {
@@ -37,6 +38,10 @@ struct ReconstructJobOutput {
   std::string report_html;
   std::string summary;  // a few lines for a terminal
 };
+
+// Detects the traces in a photo file (vision/detect_photo.h) as the fit takes them.
+std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const calib::Rig& rig,
+                                                    const DetectionSettings& settings);
 
 // Reads the detections JSON of `facetlab detect` (CONTRACT "Detections").
 std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path);
