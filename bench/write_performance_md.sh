@@ -15,6 +15,17 @@ tmp=$(mktemp)
     echo
     echo "## $(basename "$b")"
     echo
+    case "$(basename "$b")" in
+      reconstruct_bench)
+        # Its sweeps run one fit per row (Iterations(1)); docs/reconstruction.md reads them.
+        echo "inverse::reconstruct (issue 6): the demo photo (detection + fit), synthetic"
+        echo "detections, the speed/accuracy trade on the demo photo's detections, the basin (8"
+        echo "seeds per row), the round brilliant; then the demo fit facet by facet and the"
+        echo "detector's centroid errors. docs/reconstruction.md explains the numbers. This section"
+        echo "alone: \`build/bin/reconstruct_bench\` (about 1.5 minutes)."
+        echo
+        ;;
+    esac
     echo '```'
     "$b" --benchmark_min_time=0.2 2>/dev/null | sed -n '/^Benchmark/,$p'
     echo '```'
