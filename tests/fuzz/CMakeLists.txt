@@ -11,3 +11,7 @@ foreach(source ${fuzzers})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   facetlab_project_target(${name})
 endforeach()
+# The manifest reader lives with the CLI but needs only forward/.
+if(TARGET manifest_csv_fuzzer)
+  target_sources(manifest_csv_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/tools/manifest_csv.cc)
+endif()

@@ -66,7 +66,7 @@ TEST(BeamPath, CentralRayLeavesThroughTheExitCentroid) {
 // The predicted pixel is the trace's energy centroid in the image; the renderer
 // (calib::render_light, cells of <= 1 px, bilinear splats) computes the same quantity its
 // own way. They agree to the discretisation of both, far below a detector's precision.
-TEST(BeamPath, PredictedPixelIsTheRenderedEnergyCentroid) {
+TEST(BeamPathReleaseOnly, PredictedPixelIsTheRenderedEnergyCentroid) {
   const calib::Rig rig = lab_rig();
   const forward::Stone stone = chaton_8mm();
   const PredictionOptions options = test_prediction_options();

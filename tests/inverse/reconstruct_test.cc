@@ -38,7 +38,7 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
 
 // The same with the first passes tied by symmetry (one slope per tier of facets): the
 // coarse model hands over to the free facets and the target is still met.
-TEST(Reconstruct, ChatonWithTierTiedFirstPasses) {
+TEST(ReconstructReleaseOnly, ChatonWithTierTiedFirstPasses) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 12);
@@ -53,7 +53,7 @@ TEST(Reconstruct, ChatonWithTierTiedFirstPasses) {
 
 // Two photos of the same stone, turned 22.5 deg on its seat between them, fitted jointly:
 // one set of facets, one seat pose per photo; both poses and all facets come back.
-TEST(Reconstruct, TwoPhotosOfATurnedStoneFittedJointly) {
+TEST(ReconstructReleaseOnly, TwoPhotosOfATurnedStoneFittedJointly) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 13);

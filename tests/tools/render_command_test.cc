@@ -79,6 +79,10 @@ class RenderCli : public ::testing::Test {
   std::string sphere_rig_;
 };
 
+// Whole renders through the CLI cost minutes each under ASan; the renderer they drive is
+// sanitized in-process by tests/calib, so these run in the Release pass only (scripts/test).
+class RenderCliReleaseOnly : public RenderCli {};
+
 TEST_F(RenderCli, HelpListsEveryOptionWithItsUnit) {
   const CliRun help = facetlab("render --help");
   ASSERT_EQ(help.exit_code, 0) << help.out;
@@ -184,7 +188,7 @@ TEST_F(RenderCli, WritesEightAndSixteenBitPngsAndTheTruth) {
   }
 }
 
-TEST_F(RenderCli, AutoExposureKeepsABrightSphereRigBelowSaturation) {
+TEST_F(RenderCliReleaseOnly, AutoExposureKeepsABrightSphereRigBelowSaturation) {
   // lab_sphere's laser has no Stokes vector: the scene's 1 W/mm^2 default floods the
   // default exposure; --auto-exposure 0.8 puts the brightest pixel at 80% of the well,
   // i.e. below the top DN even with its shot noise (sqrt(16000) e- = 0.8% of the well).
@@ -203,7 +207,7 @@ TEST_F(RenderCli, AutoExposureKeepsABrightSphereRigBelowSaturation) {
   EXPECT_EQ(facetlab(render("p", "--auto-exposure -1")).exit_code, 2);
 }
 
-TEST_F(RenderCli, SameSeedSameBytesOtherSeedOtherBytes) {
+TEST_F(RenderCliReleaseOnly, SameSeedSameBytesOtherSeedOtherBytes) {
   ASSERT_EQ(facetlab(render("a", "--seed 5 --speckle-grain-px 1.5 --ambient-e 20")).exit_code, 0);
   ASSERT_EQ(facetlab(render("b", "--seed 5 --speckle-grain-px 1.5 --ambient-e 20")).exit_code, 0);
   ASSERT_EQ(facetlab(render("c", "--seed 6 --speckle-grain-px 1.5 --ambient-e 20")).exit_code, 0);
@@ -212,7 +216,7 @@ TEST_F(RenderCli, SameSeedSameBytesOtherSeedOtherBytes) {
   EXPECT_NE(read_bytes(path("a.png")), read_bytes(path("c.png")));
 }
 
-TEST_F(RenderCli, SceneOptionReplacesTheRigsScene) {
+TEST_F(RenderCliReleaseOnly, SceneOptionReplacesTheRigsScene) {
   // A scene with a thinner laser than the rig's: the truth embeds it, and less light
   // enters (input flux scales with the beam's area: (1.5 / 3)^2 of the rig's).
   const facetlab::calib::Rig rig = facetlab::calib::read_rig_file(plane_rig_);

@@ -1,0 +1,288 @@
+#include "tools/batch_command.h"
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include "calib/rig_json.h"
+#include "forward/atomic_file.h"
+#include "forward/error.h"
+#include "forward/stone_file.h"
+#include "tools/fit_options.h"
+#include "tools/manifest_csv.h"
+#include "tools/reconstruct_job.h"
+
+namespace facetlab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BatchArguments {
+  std::string manifest, rig, stone, out;
+  int jobs = 1;
+  bool quiet = false;
+  DetectionSettings detection;
+  inverse::ReconstructOptions options;
+};
+
+struct SampleOutcome {
+  bool ok = false;
+  double rms_px = NAN;
+  std::vector<inverse::FittedParameter> parameters;
+  std::string error;  // one line, empty for an ok sample
+  double time_s = 0.0;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// A message as one CSV cell and one stderr line: line breaks become spaces.
+std::string one_line(std::string message) {
+  std::replace(message.begin(), message.end(), '\n', ' ');
+  std::replace(message.begin(), message.end(), '\r', ' ');
+  return message;
+}
+
+// The shortest text that reads back as the same double (as the fitted JSON prints it), so
+// a summary cell equals the JSON value exactly; empty for a value that is not finite (the
+// JSON's null).
+std::string number_text(double value) {
+  if (!std::isfinite(value)) return "";
+  char buffer[32];
+  const std::to_chars_result printed = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return std::string(buffer, printed.ptr);
+}
+
+std::string line_place(const ManifestSample& sample) {
+  return "line " + std::to_string(sample.line);
+}
+
+// One job per sample. Every rig and CAD file named is read here once, so that a bad one is
+// bad input (exit 2) before any sample runs or anything is written; the photos are the
+// samples' own data and fail only their sample.
+std::vector<ReconstructJob> plan_jobs(const BatchArguments& a,
+                                      const std::vector<ManifestSample>& samples) {
+  std::set<std::string> rigs, stones;
+  std::vector<ReconstructJob> jobs;
+  for (const ManifestSample& sample : samples) {
+    PhotoInput photo;
+    photo.path = sample.photo;
+    photo.rig = sample.rig.empty() ? a.rig : sample.rig;
+    photo.turn_deg = sample.turn_deg;
+    const std::string stone = sample.stone.empty() ? a.stone : sample.stone;
+    if (photo.rig.empty())
+      throw InputError(located(
+          a.manifest, line_place(sample),
+          "sample '" + sample.id + "' has no rig (give --rig or fill the manifest's rig column)"));
+    if (stone.empty())
+      throw InputError(
+          located(a.manifest, line_place(sample),
+                  "sample '" + sample.id +
+                      "' has no CAD (give --stone or fill the manifest's stone column)"));
+    rigs.insert(photo.rig);
+    stones.insert(stone);
+    ReconstructJob job;
+    job.photos = {photo};
+    job.stone = stone;
+    job.detection = a.detection;
+    job.options = a.options;
+    job.report_title = "facetlab batch: sample " + sample.id + " (" + sample.photo + ")";
+    jobs.push_back(std::move(job));
+  }
+  for (const std::string& rig : rigs) calib::read_rig_file(rig);
+  for (const std::string& stone : stones) forward::read_stone_file(stone);
+  return jobs;
+}
+
+void prepare_out_dir(const std::string& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw InputError(located(out, "", "exists and is not a directory"));
+  fs::create_directories(out, ec);
+  if (ec) throw InputError(located(out, "", "cannot create the directory: " + ec.message()));
+}
+
+// A failed sample must not leave the outputs of an earlier run looking like its own.
+void remove_outputs(const fs::path& sample_dir) {
+  std::error_code ignored;
+  fs::remove(sample_dir / "fitted.json", ignored);
+  fs::remove(sample_dir / "report.html", ignored);
+}
+
+SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) {
+  const auto start = std::chrono::steady_clock::now();
+  SampleOutcome outcome;
+  try {
+    const ReconstructJobOutput output = run_reconstruct_job(job);
+    std::error_code ec;
+    fs::create_directories(sample_dir, ec);
+    if (ec)
+      throw InputError(
+          located(sample_dir.string(), "", "cannot create the directory: " + ec.message()));
+    write_file_atomically((sample_dir / "fitted.json").string(), output.fitted_json);
+    write_file_atomically((sample_dir / "report.html").string(), output.report_html);
+    outcome.ok = true;
+    outcome.rms_px = output.result.rms_px;
+    outcome.parameters = output.result.parameters;
+  } catch (const std::exception& e) {
+    outcome.error = one_line(e.what());
+  } catch (...) {
+    outcome.error = "unknown error";
+  }
+  if (!outcome.ok) {
+    if (outcome.error.empty()) outcome.error = "unknown error";
+    remove_outputs(sample_dir);
+  }
+  outcome.time_s = seconds_since(start);
+  return outcome;
+}
+
+// "[3/20] sample_7: ok, rms 0.26 px, 1.1 s" or "[4/20] sample_8: failed, 0.0 s: reason".
+std::string progress_line(std::size_t finished, std::size_t total, const std::string& id,
+                          const SampleOutcome& outcome) {
+  char numbers[96];
+  if (outcome.ok)
+    std::snprintf(numbers, sizeof numbers, "ok, rms %.2f px, %.1f s", outcome.rms_px,
+                  outcome.time_s);
+  else
+    std::snprintf(numbers, sizeof numbers, "failed, %.1f s: ", outcome.time_s);
+  return "[" + std::to_string(finished) + "/" + std::to_string(total) + "] " + id + ": " + numbers +
+         outcome.error + "\n";
+}
+
+// Workers take the next sample until none is left; each sample is one run_reconstruct_job,
+// which shares nothing mutable with the others. Outcomes land in manifest order.
+std::vector<SampleOutcome> run_samples(const BatchArguments& a,
+                                       const std::vector<ManifestSample>& samples,
+                                       const std::vector<ReconstructJob>& jobs) {
+  std::vector<SampleOutcome> outcomes(samples.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex progress_mutex;  // one whole line at a time on stderr
+  std::size_t finished = 0;
+  auto worker = [&] {
+    for (std::size_t i = next++; i < samples.size(); i = next++) {
+      outcomes[i] = run_sample(jobs[i], fs::path(a.out) / samples[i].id);
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      ++finished;
+      if (!a.quiet)
+        std::cerr << progress_line(finished, samples.size(), samples[i].id, outcomes[i])
+                  << std::flush;
+    }
+  };
+  const std::size_t threads =
+      std::min<std::size_t>(static_cast<std::size_t>(a.jobs), samples.size());
+  std::vector<std::thread> helpers;
+  for (std::size_t t = 1; t < threads; ++t) {
+    try {
+      helpers.emplace_back(worker);
+    } catch (const std::system_error&) {
+      break;  // no more threads to be had: the ones running share the samples
+    }
+  }
+  worker();  // this thread is the first of the N
+  for (std::thread& helper : helpers) helper.join();
+  return outcomes;
+}
+
+// The union of the ok samples' parameter names, in the order they first appear in manifest
+// order: for one CAD that is exactly the first ok sample's list; a per-sample CAD with other
+// parameters adds columns (empty for the samples without them) instead of losing values.
+std::vector<std::string> parameter_columns(const std::vector<SampleOutcome>& outcomes) {
+  std::vector<std::string> names;
+  std::set<std::string> seen;
+  for (const SampleOutcome& outcome : outcomes) {
+    for (const inverse::FittedParameter& p : outcome.parameters)
+      if (seen.insert(p.name).second) names.push_back(p.name);
+  }
+  return names;
+}
+
+std::string summary_csv(const std::vector<ManifestSample>& samples,
+                        const std::vector<SampleOutcome>& outcomes) {
+  const std::vector<std::string> columns = parameter_columns(outcomes);
+  std::string out = "id,status,rms_px";
+  for (const std::string& name : columns) out += "," + csv_field(name);
+  out += ",error\n";
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const SampleOutcome& outcome = outcomes[i];
+    std::map<std::string, double> value_of;
+    for (const inverse::FittedParameter& p : outcome.parameters) value_of[p.name] = p.value;
+    out += csv_field(samples[i].id) + (outcome.ok ? ",ok," : ",failed,");
+    out += outcome.ok ? number_text(outcome.rms_px) : "";
+    for (const std::string& name : columns) {
+      const auto it = value_of.find(name);
+      out += "," + (it == value_of.end() ? std::string() : number_text(it->second));
+    }
+    out += "," + csv_field(outcome.error) + "\n";
+  }
+  return out;
+}
+
+void run_batch(const BatchArguments& a) {
+  check_fit_options(a.options, a.detection);
+  if (a.jobs < 1)
+    throw InputError(located("-j", std::to_string(a.jobs), "must be at least 1 (worker threads)"));
+  const std::vector<ManifestSample> samples = read_manifest_file(a.manifest);
+  const std::vector<ReconstructJob> jobs = plan_jobs(a, samples);
+  prepare_out_dir(a.out);
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<SampleOutcome> outcomes = run_samples(a, samples, jobs);
+  const std::string summary_path = (fs::path(a.out) / "summary.csv").string();
+  write_file_atomically(summary_path, summary_csv(samples, outcomes));
+  const auto failed =
+      std::count_if(outcomes.begin(), outcomes.end(), [](const SampleOutcome& o) { return !o.ok; });
+  char totals[96];
+  std::snprintf(totals, sizeof totals, "%zu ok, %zu failed, %.1f s",
+                samples.size() - static_cast<std::size_t>(failed), static_cast<std::size_t>(failed),
+                seconds_since(start));
+  std::cerr << "wrote " << summary_path << ": " << totals << "\n";
+  // The CLI turns any other exception into exit code 1 (tools/cli.cc).
+  if (failed > 0)
+    throw std::runtime_error("batch: " + std::to_string(failed) + " of " +
+                             std::to_string(samples.size()) + " samples failed (see " +
+                             summary_path + ")");
+}
+
+}  // namespace
+
+void add_batch_command(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "batch",
+      "Reconstruct every sample of a manifest (one photo each) into DIR/<id>/fitted.json and "
+      "report.html, and write DIR/summary.csv");
+  auto a = std::make_shared<BatchArguments>();
+  command
+      ->add_option("--manifest", a->manifest,
+                   "CSV with a header: columns id,photo required (photo: a photo or a "
+                   "detections JSON); rig, stone, turn_deg optional per sample; relative "
+                   "paths are taken from the manifest's folder")
+      ->required();
+  command->add_option("--rig", a->rig, "Rig JSON for the samples whose manifest row names none");
+  command->add_option("--stone", a->stone,
+                      "CAD stone (stone JSON or GemCad .asc) for the samples whose manifest row "
+                      "names none");
+  command->add_option("--out", a->out, "Folder to write: summary.csv and one folder per sample")
+      ->required();
+  command->add_option("-j,--jobs", a->jobs, "Samples reconstructed at once (worker threads)")
+      ->capture_default_str();
+  command->add_flag("--quiet", a->quiet, "No progress lines on stderr");
+  add_fit_options(command, &a->options, &a->detection);
+  command->callback([a] { run_batch(*a); });
+}
+
+}  // namespace facetlab::cli
