@@ -47,7 +47,7 @@ struct FacetSigmas {
   double slope_deg = 0, azimuth_deg = 0, distance_mm = 0;
 };
 
-FacetSigmas facet_sigmas(const FitReportInput& in, std::size_t i) {
+FacetSigmas facet_sigmas_from_covariance(const FitReportInput& in, std::size_t i) {
   FacetSigmas s;
   if (!in.covariance->valid) return {INFINITY, INFINITY, INFINITY};
   const Eigen::Matrix3d cov = rig_normal_covariance(in, i);
@@ -62,6 +62,20 @@ FacetSigmas facet_sigmas(const FitReportInput& in, std::size_t i) {
 
 bool is_held(const FitReportInput& in, const double* block) {
   return in.held->count(block) > 0;
+}
+
+// A block held at its CAD value keeps the CAD's uncertainty: the prior sigma (the fit's
+// covariance would only say how well the rest of the stone is placed around it).
+FacetSigmas facet_sigmas(const FitReportInput& in, std::size_t i) {
+  FacetSigmas s = facet_sigmas_from_covariance(in, i);
+  const PriorSigmas& prior = in.options->prior;
+  if (is_held(in, in.raw->normals_in_stone[i].data())) {
+    s.slope_deg = prior.facet_normal_deg;
+    s.azimuth_deg = prior.facet_normal_deg;
+  }
+  if (!in.options->fit_distances || is_held(in, &in.raw->distances_mm[i]))
+    s.distance_mm = prior.facet_distance_mm;
+  return s;
 }
 
 FittedParameter make_parameter(const std::string& name, double value, double sigma,

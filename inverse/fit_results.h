@@ -8,7 +8,8 @@
 // so that a positive value makes the facet steeper (its normal further from the z axis,
 // i.e. a larger crown or pavilion angle). The standard deviations are those of the facet in
 // the rig frame of the first photo (what the photo determines; see inverse/gauge.h), from
-// the fit's covariance, to first order.
+// the fit's covariance, to first order; a parameter held at the CAD (not determined by the
+// photos) reports its prior sigma.
 
 #include <set>
 #include <vector>

@@ -34,6 +34,14 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
   EXPECT_LT(fit.rms_px, 0.5);
   EXPECT_GT(fit.rms_cad_px, 10.0);  // the CAD start was far off
   EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.02);
+  // A parameter held at the CAD keeps the CAD's uncertainty.
+  int held = 0;
+  for (const FittedParameter& p : fit.parameters) {
+    if (p.determined || p.name.find("photo_") == 0) continue;
+    EXPECT_EQ(p.sigma, p.prior_sigma) << p.name;
+    ++held;
+  }
+  EXPECT_GT(held, 0);  // the chaton's crown distances are not determined by positions
 }
 
 // The same with the first passes tied by symmetry (one slope per tier of facets): the
