@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "forward/error.h"
+#include "forward/markup_text.h"
 #include "forward/mesh_export.h"
 
 namespace facetlab::forward {
@@ -50,100 +51,6 @@ bool faces_away(const Facet& facet, const View& view) {
 
 Point2 project(const Eigen::Vector3d& v, const View& view) {
   return {v.dot(view.right), v.dot(view.up)};
-}
-
-// Writes one code point as UTF-8.
-void append_utf8(std::string& out, unsigned code_point) {
-  if (code_point < 0x80) {
-    out += static_cast<char>(code_point);
-  } else if (code_point < 0x800) {
-    out += static_cast<char>(0xC0 | (code_point >> 6));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  } else if (code_point < 0x10000) {
-    out += static_cast<char>(0xE0 | (code_point >> 12));
-    out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  } else {
-    out += static_cast<char>(0xF0 | (code_point >> 18));
-    out += static_cast<char>(0x80 | ((code_point >> 12) & 0x3F));
-    out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  }
-}
-
-// Decodes the UTF-8 sequence at text[at]; returns its length, or 0 if it is not valid
-// (bad continuation, overlong form, surrogate, beyond U+10FFFF).
-size_t decode_utf8(const std::string& text, size_t at, unsigned& code_point) {
-  // Per lead byte: sequence length, the payload bits it carries, the smallest code point
-  // that needs this length (anything below is an overlong form).
-  struct Lead {
-    unsigned char low, high;
-    size_t length;
-    unsigned payload_mask, minimum;
-  };
-  static const Lead leads[] = {{0x00, 0x7F, 1, 0x7F, 0x0},
-                               {0xC2, 0xDF, 2, 0x1F, 0x80},
-                               {0xE0, 0xEF, 3, 0x0F, 0x800},
-                               {0xF0, 0xF4, 4, 0x07, 0x10000}};
-  const unsigned char first = static_cast<unsigned char>(text[at]);
-  const Lead* lead = nullptr;
-  for (const Lead& candidate : leads) {
-    if (first >= candidate.low && first <= candidate.high) lead = &candidate;
-  }
-  if (lead == nullptr) return 0;
-  const size_t length = lead->length;
-  code_point = first & lead->payload_mask;
-  if (at + length > text.size()) return 0;
-  for (size_t k = 1; k < length; ++k) {
-    const unsigned char next = static_cast<unsigned char>(text[at + k]);
-    if ((next & 0xC0) != 0x80) return 0;
-    code_point = (code_point << 6) | (next & 0x3F);
-  }
-  const bool surrogate = code_point >= 0xD800 && code_point <= 0xDFFF;
-  if (code_point < lead->minimum || surrogate || code_point > 0x10FFFF) return 0;
-  return length;
-}
-
-// XML 1.0 Char production: anything else makes the document ill-formed.
-bool xml_allows(unsigned code_point) {
-  if (code_point < 0x20) return code_point == 0x9 || code_point == 0xA || code_point == 0xD;
-  return code_point != 0xFFFE && code_point != 0xFFFF;
-}
-
-// Text for element content or a quoted attribute: the five special characters escaped,
-// bytes that are not valid UTF-8 or not XML characters replaced by U+FFFD.
-std::string xml_escaped(const std::string& text) {
-  std::string out;
-  for (size_t at = 0; at < text.size();) {
-    unsigned code_point = 0;
-    const size_t length = decode_utf8(text, at, code_point);
-    if (length == 0 || !xml_allows(code_point)) {
-      append_utf8(out, 0xFFFD);
-      at += std::max<size_t>(length, 1);
-      continue;
-    }
-    switch (code_point) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        out.append(text, at, length);
-    }
-    at += length;
-  }
-  return out;
 }
 
 std::string px(double value) {
@@ -246,7 +153,7 @@ std::string line_element(const Point2& a, const Point2& b, const std::string& st
 std::string text_element(const Point2& at, double font_px, const std::string& extra,
                          const std::string& text) {
   return "<text x=\"" + px(at[0]) + "\" y=\"" + px(at[1]) + "\" font-size=\"" + px(font_px) +
-         "\" " + extra + ">" + xml_escaped(text) + "</text>\n";
+         "\" " + extra + ">" + markup_escaped(text, Markup::kXml) + "</text>\n";
 }
 
 std::string facet_polygons_svg(const Stone& stone, const StoneGeometry& geometry, const View& view,
@@ -261,7 +168,7 @@ std::string facet_polygons_svg(const Stone& stone, const StoneGeometry& geometry
     for (int v : polygon)
       page.push_back(placement.to_page(project(geometry.vertices_in_stone[v], view)));
     out += "<polygon points=\"" + points_attribute(page) + "\"><title>" +
-           xml_escaped(stone.facets[i].name + " (" + stone.facets[i].group + ")") +
+           markup_escaped(stone.facets[i].name + " (" + stone.facets[i].group + ")", Markup::kXml) +
            "</title></polygon>\n";
   }
   return out + "</g>\n";
@@ -416,7 +323,7 @@ std::string format_svg_drawing(const Stone& stone, const StoneGeometry& geometry
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n";
   out += "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + px(width) +
          "\" height=\"" + px(height) + "\" viewBox=\"0 0 " + px(width) + " " + px(height) + "\">\n";
-  out += "<title>" + xml_escaped(title_text(stone, geometry)) + "</title>\n";
+  out += "<title>" + markup_escaped(title_text(stone, geometry), Markup::kXml) + "</title>\n";
   out += "<rect x=\"0\" y=\"0\" width=\"" + px(width) + "\" height=\"" + px(height) +
          "\" fill=\"#ffffff\"/>\n";
   out += text_element({margin, margin + title_px}, title_px,

@@ -7,100 +7,15 @@
 #include <limits>
 #include <optional>
 
+#include "forward/markup_text.h"
+
 namespace facetlab::inverse {
 namespace {
 
 // ---------------------------------------------------------------------------------------
-// Text
-
-void append_utf8(std::string& out, unsigned code_point) {
-  if (code_point < 0x80) {
-    out += static_cast<char>(code_point);
-  } else if (code_point < 0x800) {
-    out += static_cast<char>(0xC0 | (code_point >> 6));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  } else if (code_point < 0x10000) {
-    out += static_cast<char>(0xE0 | (code_point >> 12));
-    out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  } else {
-    out += static_cast<char>(0xF0 | (code_point >> 18));
-    out += static_cast<char>(0x80 | ((code_point >> 12) & 0x3F));
-    out += static_cast<char>(0x80 | ((code_point >> 6) & 0x3F));
-    out += static_cast<char>(0x80 | (code_point & 0x3F));
-  }
-}
-
-// Length of the valid UTF-8 sequence at text[at] (its code point in `code_point`), or 0
-// for a bad lead or continuation byte, an overlong form, a surrogate or > U+10FFFF.
-size_t decode_utf8(const std::string& text, size_t at, unsigned& code_point) {
-  struct Lead {
-    unsigned char low, high;
-    size_t length;
-    unsigned payload_mask, minimum;
-  };
-  static const Lead leads[] = {{0x00, 0x7F, 1, 0x7F, 0x0},
-                               {0xC2, 0xDF, 2, 0x1F, 0x80},
-                               {0xE0, 0xEF, 3, 0x0F, 0x800},
-                               {0xF0, 0xF4, 4, 0x07, 0x10000}};
-  const unsigned char first = static_cast<unsigned char>(text[at]);
-  const Lead* lead = nullptr;
-  for (const Lead& candidate : leads) {
-    if (first >= candidate.low && first <= candidate.high) lead = &candidate;
-  }
-  if (lead == nullptr || at + lead->length > text.size()) return 0;
-  code_point = first & lead->payload_mask;
-  for (size_t k = 1; k < lead->length; ++k) {
-    const unsigned char next = static_cast<unsigned char>(text[at + k]);
-    if ((next & 0xC0) != 0x80) return 0;
-    code_point = (code_point << 6) | (next & 0x3F);
-  }
-  const bool surrogate = code_point >= 0xD800 && code_point <= 0xDFFF;
-  if (code_point < lead->minimum || surrogate || code_point > 0x10FFFF) return 0;
-  return lead->length;
-}
-
-// Control characters other than tab and newline are not allowed in HTML text.
-bool html_allows(unsigned code_point) {
-  if (code_point < 0x20) return code_point == '\t' || code_point == '\n';
-  return !(code_point >= 0x7F && code_point <= 0x9F) && code_point != 0xFFFE &&
-         code_point != 0xFFFF;
-}
-
-// Text for element content or a double-quoted attribute. Names come from users' files, so
-// nothing in them may open a tag or end an attribute.
+// Text for element content or a double-quoted attribute (forward/markup_text.h).
 std::string escaped(const std::string& text) {
-  std::string out;
-  for (size_t at = 0; at < text.size();) {
-    unsigned code_point = 0;
-    const size_t length = decode_utf8(text, at, code_point);
-    if (length == 0 || !html_allows(code_point)) {
-      append_utf8(out, 0xFFFD);
-      at += std::max<size_t>(length, 1);
-      continue;
-    }
-    switch (code_point) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&#39;";
-        break;
-      default:
-        out.append(text, at, length);
-    }
-    at += length;
-  }
-  return out;
+  return markup_escaped(text, Markup::kHtml);
 }
 
 // For stdout: printable ASCII stays, everything else (a newline in a facet name would break
