@@ -15,6 +15,7 @@
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
 #include "inverse/fit_results.h"
+#include "inverse/flux_agreement.h"
 #include "inverse/gauge.h"
 #include "inverse/prediction.h"
 #include "inverse/priors.h"
@@ -39,22 +40,6 @@ struct RoundMatches {
   std::vector<std::vector<PredictedBeam>> predicted;  // per photo
   std::vector<double> log10_flux_scales;              // per photo, from the matched pairs
 };
-
-// The median log10(detected / predicted flux) over the matched pairs with both fluxes
-// known and the detection not saturated; the matcher's own value when there are none.
-double matched_flux_scale(const std::vector<PredictedBeam>& beams, const PhotoObservation& photo,
-                          const MatchResult& match) {
-  std::vector<double> ratios;
-  for (const TraceMatch& m : match.matches) {
-    const DetectedTrace& d = photo.detected[m.detected];
-    const double predicted_w = beams[m.predicted].flux_w;
-    if (d.saturated || !(d.flux > 0) || !(predicted_w > 0)) continue;
-    ratios.push_back(std::log10(d.flux / predicted_w));
-  }
-  if (ratios.empty()) return match.log10_flux_scale;
-  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
-  return ratios[ratios.size() / 2];
-}
 
 void validate_inputs(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
                      const ReconstructOptions& options) {
@@ -108,20 +93,35 @@ std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
   return predicted;
 }
 
-// The beams a round works with: paths of at most max_events events, the brightest
-// max_count of them.
-std::vector<std::vector<PredictedBeam>> select_beams(
-    const std::vector<std::vector<PredictedBeam>>& predicted, int max_events, int max_count) {
-  std::vector<std::vector<PredictedBeam>> selected;
-  for (const auto& beams : predicted) {
-    std::vector<PredictedBeam> kept;
-    for (const PredictedBeam& b : beams) {
-      if (static_cast<int>(kept.size()) >= max_count) break;
-      if (static_cast<int>(b.events.size()) <= max_events) kept.push_back(b);
-    }
-    selected.push_back(std::move(kept));
+// The beams a round fits: paths of at most max_events events, the brightest max_count of
+// those per photo. Every predicted beam still takes part in the matching: a detection that
+// belongs to a beam the round does not fit must not be taken by another beam whose own
+// detection is missing, and a brilliant's traces crowd closely enough for that to happen
+// in one match out of five.
+struct BeamSelection {
+  int max_events = 1 << 20;
+  std::vector<double> min_flux_w;  // per photo
+  bool fits(int photo, const PredictedBeam& beam) const {
+    return static_cast<int>(beam.events.size()) <= max_events && beam.flux_w >= min_flux_w[photo];
   }
-  return selected;
+};
+
+BeamSelection select_beams(const std::vector<std::vector<PredictedBeam>>& predicted, int max_events,
+                           int max_count) {
+  BeamSelection selection;
+  selection.max_events = max_events;
+  for (const auto& beams : predicted) {
+    int kept = 0;
+    double min_flux_w = 0.0;
+    for (const PredictedBeam& b : beams) {  // brightest first
+      if (kept >= max_count) break;
+      if (static_cast<int>(b.events.size()) > max_events) continue;
+      ++kept;
+      min_flux_w = b.flux_w;
+    }
+    selection.min_flux_w.push_back(min_flux_w);
+  }
+  return selection;
 }
 
 // Moves each beam's predicted pixel to where the current parameters put it, along its
@@ -162,7 +162,8 @@ void refresh_pixels(const forward::Stone& cad, const FitParameters& parameters,
 RoundMatches match_beams(const std::vector<std::vector<PredictedBeam>>& beams,
                          const std::vector<PhotoObservation>& photos, double gate_px,
                          bool displacement_model, double flux_weight,
-                         const std::vector<double>& flux_scales) {
+                         const std::vector<double>& flux_scales,
+                         const BeamSelection* selection = nullptr) {
   RoundMatches round;
   for (std::size_t p = 0; p < photos.size(); ++p) {
     MatchOptions match_options;
@@ -172,8 +173,12 @@ RoundMatches match_beams(const std::vector<std::vector<PredictedBeam>>& beams,
     if (p < flux_scales.size()) match_options.log10_flux_scale = flux_scales[p];
     const MatchResult match =
         match_traces(as_predicted_traces(beams[p]), photos[p].detected, match_options);
-    for (const TraceMatch& m : match.matches)
-      round.matched.push_back({static_cast<int>(p), beams[p][m.predicted], m.detected});
+    for (const TraceMatch& m : match.matches) {
+      const PredictedBeam& beam = beams[p][m.predicted];
+      if (selection && !selection->fits(static_cast<int>(p), beam)) continue;
+
+      round.matched.push_back({static_cast<int>(p), beam, m.detected});
+    }
     round.unmatched_predicted += static_cast<int>(match.unmatched_predicted.size());
     round.unmatched_detected += static_cast<int>(match.unmatched_detected.size());
     round.predicted.push_back(beams[p]);
@@ -215,6 +220,11 @@ struct ProblemSetup {
   std::set<const double*> held;  // blocks held constant at their prior value
   double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
   FacetTiers tiers;              // for the coarse model of the first passes
+  // Distances are fitted only once the rounds are over: trace positions barely determine
+  // them (sigma 15-50 um on a brilliant), so inside the rounds they drift by tens of um,
+  // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
+  // derails the next match (measured: docs/reconstruction.md).
+  bool distances_free = false;
 };
 
 void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
@@ -288,7 +298,7 @@ SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& m
   add_trace_residuals(setup, matched, blocks, &problem);
   for (const double* block : setup.held)
     problem.SetParameterBlockConstant(const_cast<double*>(block));
-  if (!setup.options->fit_distances)
+  if (!setup.options->fit_distances || !setup.distances_free)
     for (double* block : blocks.distances) problem.SetParameterBlockConstant(block);
 
   ceres::Solver::Options solver_options;
@@ -422,14 +432,14 @@ double largest_step(const FitParameters& a, const FitParameters& b) {
   return step;
 }
 
-std::string format_round(int round, int pass, double gate_px, const RoundMatches& matches,
-                         double rms, const SolveOutcome& outcome) {
+std::string format_round(int round, int pass, double gate_px, double flux_weight,
+                         const RoundMatches& matches, double rms, const SolveOutcome& outcome) {
   char line[256];
   std::snprintf(line, sizeof line,
-                "round %d.%d: gate %.1f px, matched %zu (unmatched %d predicted, %d detected), "
-                "rms %.3f px before the fit, %d solver iterations",
-                round + 1, pass + 1, gate_px, matches.matched.size(), matches.unmatched_predicted,
-                matches.unmatched_detected, rms, outcome.iterations);
+                "round %d.%d: gate %.1f px, flux weight %.1f, matched %zu (unmatched %d predicted, "
+                "%d detected), rms %.3f px before the fit, %d solver iterations",
+                round + 1, pass + 1, gate_px, flux_weight, matches.matched.size(),
+                matches.unmatched_predicted, matches.unmatched_detected, rms, outcome.iterations);
   return line;
 }
 
@@ -465,35 +475,11 @@ void reset_held_to_prior(const std::set<const double*>& held, const FitParameter
   }
 }
 
-// A first estimate of log10(detected / predicted flux) per photo that needs no matching:
-// the brightest traces of the two lists, rank by rank (the median of the top ranks' log
-// ratios). Facet errors reorder traces of similar flux, which barely moves the median.
-std::vector<double> rank_flux_scales(const std::vector<std::vector<PredictedBeam>>& predicted,
-                                     const std::vector<PhotoObservation>& photos) {
-  constexpr std::size_t kTopRanks = 20;
-  std::vector<double> scales;
-  for (std::size_t p = 0; p < photos.size(); ++p) {
-    std::vector<double> predicted_w, detected;
-    for (const PredictedBeam& b : predicted[p])
-      if (b.flux_w > 0) predicted_w.push_back(b.flux_w);
-    for (const DetectedTrace& d : photos[p].detected)
-      if (d.flux > 0) detected.push_back(d.flux);
-    std::sort(predicted_w.rbegin(), predicted_w.rend());
-    std::sort(detected.rbegin(), detected.rend());
-    const std::size_t n = std::min({kTopRanks, predicted_w.size(), detected.size()});
-    if (n == 0) return {};  // no flux information: let the matcher estimate
-    std::vector<double> ratios;
-    for (std::size_t k = 0; k < n; ++k) ratios.push_back(std::log10(detected[k] / predicted_w[k]));
-    std::nth_element(ratios.begin(), ratios.begin() + n / 2, ratios.end());
-    scales.push_back(ratios[n / 2]);
-  }
-  return scales;
-}
-
 struct FitState {
   FitParameters parameters;
   std::vector<double> tier_angles_rad;  // the coarse model's, while it is used
   std::vector<double> flux_scales;      // per photo; empty until a pass after the first matched
+  double flux_weight = 0.0;             // of the matching, per decade^2 (supported_flux_weight)
 };
 
 // How the first pass of a round matches.
@@ -516,7 +502,8 @@ struct PassContext {
 // are matched again with a tighter gate (x 0.6 per pass), so a wrong first match does not
 // stick; each pass ends with a fit.
 RoundMatches run_passes(const PassContext& c, int round,
-                        std::vector<std::vector<PredictedBeam>> beams, const MatchVariant& first,
+                        std::vector<std::vector<PredictedBeam>> beams,
+                        const BeamSelection& selection, const MatchVariant& first,
                         FitState* state) {
   const ReconstructOptions& o = *c.options;
   const double final_gate_px = o.gate_schedule_px.back();
@@ -527,7 +514,8 @@ RoundMatches run_passes(const PassContext& c, int round,
     c.setup->cauchy_scale_px = gate_px <= final_gate_px ? 0.0 : gate_px / o.early_loss_fraction;
     const bool first_pass = pass == 0;
     matches = match_beams(beams, *c.photos, gate_px, first_pass && first.displacement_model,
-                          first_pass ? first.flux_weight : o.match_flux_weight, state->flux_scales);
+                          first_pass ? first.flux_weight : state->flux_weight, state->flux_scales,
+                          &selection);
     if (matches.matched.empty())
       throw InputError("reconstruct: no predicted trace matches a detected one within " +
                        std::to_string(gate_px) + " px: is the rig or the stone the right one?");
@@ -542,21 +530,23 @@ RoundMatches run_passes(const PassContext& c, int round,
       state->tier_angles_rad = start_tiers;
     }
     c.result->solver_iterations += outcome.iterations;
-    c.progress(
-        format_round(round, pass, gate_px, matches, rms_px(matches.matched, *c.photos), outcome));
+    c.progress(format_round(round, pass, gate_px,
+                            first_pass ? first.flux_weight : state->flux_weight, matches,
+                            rms_px(matches.matched, *c.photos), outcome));
     // After a fit the matched pairs are the best evidence of the flux scale.
     if (matches.matched.size() >= 10) state->flux_scales = matches.log10_flux_scales;
+    state->flux_weight = supported_flux_weight(beams, *c.photos, state->flux_scales,
+                                               o.match_flux_weight, state->flux_weight);
   }
   return matches;
 }
 
 // How many detections the state explains: beams of the plan re-simulated and matched
 // with the final gate.
-int explained_traces(const PassContext& c, const RoundPlan& plan, const FitState& state) {
-  const auto beams = select_beams(simulate(*c.cad, state.parameters, *c.photos, *c.options),
-                                  plan.max_events, plan.max_traces);
+int explained_traces(const PassContext& c, const FitState& state) {
+  const auto beams = simulate(*c.cad, state.parameters, *c.photos, *c.options);
   return static_cast<int>(match_beams(beams, *c.photos, c.options->gate_schedule_px.back(), false,
-                                      c.options->match_flux_weight, state.flux_scales)
+                                      state.flux_weight, state.flux_scales)
                               .matched.size());
 }
 
@@ -566,12 +556,14 @@ int explained_traces(const PassContext& c, const RoundPlan& plan, const FitState
 // score, as RANSAC's).
 RoundMatches best_first_round(const PassContext& c, const RoundPlan& plan,
                               const std::vector<std::vector<PredictedBeam>>& beams,
-                              FitState* state) {
+                              const BeamSelection& selection, FitState* state) {
   const ReconstructOptions& o = *c.options;
+  // Flux weights down to 1/16 of the default: a brilliant's predicted fluxes are off by
+  // factors of two until the facets are right (supported_flux_weight).
   const std::vector<MatchVariant> variants = {{plan.gate_px, o.match_flux_weight, true},
                                               {plan.gate_px, o.match_flux_weight, false},
-                                              {0.6 * plan.gate_px, o.match_flux_weight, false},
-                                              {plan.gate_px, 0.25 * o.match_flux_weight, true}};
+                                              {plan.gate_px, 0.25 * o.match_flux_weight, true},
+                                              {plan.gate_px, 0.0625 * o.match_flux_weight, true}};
   const int tries = std::clamp(o.first_round_variants, 1, static_cast<int>(variants.size()));
   FitState best_state;
   RoundMatches best_matches;
@@ -580,11 +572,11 @@ RoundMatches best_first_round(const PassContext& c, const RoundPlan& plan,
     FitState trial = *state;
     RoundMatches matches;
     try {
-      matches = run_passes(c, 0, beams, variants[v], &trial);
+      matches = run_passes(c, 0, beams, selection, variants[v], &trial);
     } catch (const InputError&) {
       continue;  // this variant matched nothing; another may
     }
-    const int score = explained_traces(c, plan, trial);
+    const int score = explained_traces(c, trial);
     char line[160];
     std::snprintf(line, sizeof line, "first-round variant %d explains %d traces within %.1f px",
                   v + 1, score, o.gate_schedule_px.back());
@@ -619,7 +611,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
   ProblemSetup setup{&photos, &cad, &prior, &options, {}, 0.0, facet_tiers(cad)};
 
-  FitState state{prior, std::vector<double>(setup.tiers.tiers, 0.0), {}};
+  FitState state{prior, std::vector<double>(setup.tiers.tiers, 0.0), {}, options.match_flux_weight};
   RoundMatches matches;
   std::vector<std::vector<PredictedBeam>> cad_prediction;
   std::vector<MatchedTrace> previous;
@@ -633,14 +625,13 @@ ReconstructResult reconstruct(const forward::Stone& cad,
       cad_prediction = simulated;
       state.flux_scales = rank_flux_scales(simulated, photos);
     }
-    const std::vector<std::vector<PredictedBeam>> beams =
-        select_beams(simulated, plan.max_events, plan.max_traces);
+    const BeamSelection selection = select_beams(simulated, plan.max_events, plan.max_traces);
     const FitParameters before = state.parameters;
     if (round == 0) {
-      matches = best_first_round(context, plan, beams, &state);
+      matches = best_first_round(context, plan, simulated, selection, &state);
     } else {
-      matches = run_passes(context, round, beams, {plan.gate_px, options.match_flux_weight, false},
-                           &state);
+      matches = run_passes(context, round, simulated, selection,
+                           {plan.gate_px, state.flux_weight, false}, &state);
     }
     result.rounds = round + 1;
     const bool settled = plan.gate_px <= final_gate_px && same_matches(matches.matched, previous) &&
@@ -653,6 +644,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
 
   // Which parameters the photos determine; the rest go back to the prior and stay there.
   FitCovariance covariance;
+  setup.distances_free = true;
   solve(setup, matches.matched, &parameters, &covariance);
   setup.held = undetermined_blocks(covariance, &parameters, options);
   if (!setup.held.empty()) {
@@ -666,7 +658,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   // The final state: re-simulated, matched with the last gate, reported.
   const RoundMatches final_round =
       match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px, false,
-                  options.match_flux_weight, flux_scales);
+                  state.flux_weight, flux_scales);
   const forward::Stone fitted_stone = stone_from_parameters(cad, parameters);
   for (const MatchedTrace& m : final_round.matched) {
     TraceResidual r;

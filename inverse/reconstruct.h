@@ -71,7 +71,7 @@ struct ReconstructOptions {
   // symmetry (inverse/facet_tiers.h) and the seat, before every facet is set free: few
   // parameters cannot bend to fit the wrong matches of a first match.
   int coarse_passes = 0;
-  int max_rounds = 8;           // simulate/match/fit rounds
+  int max_rounds = 10;          // simulate/match/fit rounds
   double huber_scale_px = 2.0;  // robust loss on position residuals, in detector sigmas
   // Before the last gate, matches may still be wrong: a Cauchy loss of gate / this, in px,
   // keeps a wrong one from pulling the fit.

@@ -30,6 +30,13 @@ inline forward::Stone chaton_8mm() {
                            *forward::named_material("lead_crystal"));
 }
 
+// An 8 mm cubic-zirconia round brilliant (57 facets): the laser lights the table and the
+// inner parts of the stars and bezels; ~800 traces, half of them within 11 px of another.
+inline forward::Stone brilliant_8mm() {
+  return forward::make_cut("round_brilliant", {{"girdle_diameter_mm", 8.0}},
+                           *forward::named_material("cubic_zirconia"));
+}
+
 // Every facet normal turned by an angle uniform in [0, max_deg] about a random axis
 // perpendicular to it, every distance moved by up to +-max_mm.
 inline forward::Stone perturbed(const forward::Stone& stone, double max_deg, double max_mm,
