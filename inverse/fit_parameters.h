@@ -8,6 +8,7 @@
 // The storage is plain arrays, so Ceres parameter blocks point straight into it.
 
 #include <array>
+#include <set>
 #include <vector>
 
 #include "calib/rig.h"
@@ -25,6 +26,13 @@ struct FitParameters {
   std::vector<std::array<double, 3>> normals_in_stone;  // unit
   std::vector<double> distances_mm;
   std::vector<SeatPose> seats;  // one per photo
+};
+
+// The facets whose normal or distance the photos do not determine: held at their prior.
+struct HeldFacets {
+  std::set<int> normals, distances;  // facet indices
+  bool empty() const { return normals.empty() && distances.empty(); }
+  std::size_t size() const { return normals.size() + distances.size(); }
 };
 
 // CAD values and zero seat perturbations.

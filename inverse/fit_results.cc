@@ -60,20 +60,16 @@ FacetSigmas facet_sigmas_from_covariance(const FitReportInput& in, std::size_t i
   return s;
 }
 
-bool is_held(const FitReportInput& in, const double* block) {
-  return in.held->count(block) > 0;
-}
-
 // A block held at its CAD value keeps the CAD's uncertainty: the prior sigma (the fit's
 // covariance would only say how well the rest of the stone is placed around it).
 FacetSigmas facet_sigmas(const FitReportInput& in, std::size_t i) {
   FacetSigmas s = facet_sigmas_from_covariance(in, i);
   const PriorSigmas& prior = in.options->prior;
-  if (is_held(in, in.raw->normals_in_stone[i].data())) {
+  if (in.held->normals.count(i)) {
     s.slope_deg = prior.facet_normal_deg;
     s.azimuth_deg = prior.facet_normal_deg;
   }
-  if (!in.options->fit_distances || is_held(in, &in.raw->distances_mm[i]))
+  if (!in.options->fit_distances || in.held->distances.count(i))
     s.distance_mm = prior.facet_distance_mm;
   return s;
 }
@@ -112,8 +108,8 @@ std::vector<FittedParameter> fitted_parameters(const FitReportInput& in) {
     const forward::Facet& fit = in.fitted->facets[i];
     const TangentBasis basis = cad_tangent_basis(cad.normal_in_stone);
     const FacetSigmas s = facet_sigmas(in, i);
-    const bool normal_free = !is_held(in, in.raw->normals_in_stone[i].data());
-    const bool distance_free = in.options->fit_distances && !is_held(in, &in.raw->distances_mm[i]);
+    const bool normal_free = !in.held->normals.count(i);
+    const bool distance_free = in.options->fit_distances && !in.held->distances.count(i);
     out.push_back(make_parameter(cad.name + ".slope_dev_deg",
                                  std::asin(fit.normal_in_stone.dot(basis.slope)) * kDegPerRad,
                                  s.slope_deg, prior.facet_normal_deg, normal_free));

@@ -34,7 +34,7 @@ struct FitReportInput {
   const std::vector<PhotoObservation>* photos;
   const FitParameters* raw;  // the solver's parameters (prior gauge)
   const FitCovariance* covariance;
-  const std::set<const double*>* held;  // blocks held at the prior
+  const HeldFacets* held;  // held at the prior
   const ReconstructOptions* options;
 };
 

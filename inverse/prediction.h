@@ -32,6 +32,15 @@ struct PredictedBeam {
   Eigen::Vector3d start_direction_in_rig = -Eigen::Vector3d::UnitZ();
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();          // energy centroid in the image
   Eigen::Vector2d correction_px = Eigen::Vector2d::Zero();  // pixel - central ray's pixel
+  // How the correction and the flux change with facet distances, about the distances of
+  // the prediction (inverse/distance_slopes.h); empty unless the fit asked for them.
+  struct DistanceSlope {
+    int facet = -1;
+    double distance_mm = 0.0;  // the facet's distance when the slope was taken
+    Eigen::Vector2d correction_px_per_mm = Eigen::Vector2d::Zero();
+    double log10_flux_per_mm = 0.0;
+  };
+  std::vector<DistanceSlope> distance_slopes;
 };
 
 struct PredictionOptions {

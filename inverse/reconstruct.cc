@@ -11,6 +11,8 @@
 #include <set>
 
 #include "forward/error.h"
+#include "inverse/distance_slopes.h"
+#include "inverse/facet_search.h"
 #include "inverse/facet_tiers.h"
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
@@ -25,6 +27,13 @@ namespace facetlab::inverse {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / M_PI;
+// The finite-difference step of the distance slopes: small against the 20-50 um a cut's
+// distances are off, large against the tracer's rounding.
+constexpr double kDistanceStepMm = 2e-3;
+// Rounds with the distances free (and the beams' distance slopes), after the matching
+// rounds have settled with the distances held. One: a second moved the distances further
+// (slopes of slivers are not linear over 10 um) and cost 4 s more on a brilliant.
+constexpr int kDistanceRounds = 1;
 
 // A predicted beam matched to a detection in one photo.
 struct MatchedTrace {
@@ -93,6 +102,17 @@ std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
   return predicted;
 }
 
+// Gives every beam its distance slopes (inverse/distance_slopes.h): one prediction per
+// facet and photo.
+void attach_distance_slopes(const forward::Stone& cad, const FitParameters& parameters,
+                            const std::vector<PhotoObservation>& photos,
+                            const ReconstructOptions& options,
+                            std::vector<std::vector<PredictedBeam>>* beams) {
+  for (std::size_t p = 0; p < photos.size(); ++p)
+    add_distance_slopes(cad, parameters, photos[p], static_cast<int>(p),
+                        prediction_options(options), kDistanceStepMm, &(*beams)[p]);
+}
+
 // The beams a round fits: paths of at most max_events events, the brightest max_count of
 // those per photo. Every predicted beam still takes part in the matching: a detection that
 // belongs to a beam the round does not fit must not be taken by another beam whose own
@@ -124,6 +144,37 @@ BeamSelection select_beams(const std::vector<std::vector<PredictedBeam>>& predic
   return selection;
 }
 
+// Every block of the fit, owned by FitParameters.
+struct Blocks {
+  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
+};
+
+Blocks blocks_of(FitParameters* p) {
+  Blocks b;
+  for (auto& n : p->normals_in_stone) b.normals.push_back(n.data());
+  for (double& d : p->distances_mm) b.distances.push_back(&d);
+  for (SeatPose& s : p->seats) {
+    b.seat_rotations.push_back(s.rotation_aa.data());
+    b.seat_offsets.push_back(s.offset_mm.data());
+  }
+  return b;
+}
+
+// The blocks of one trace's position residual, in TracePositionCost's order.
+std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks& blocks,
+                                     int photo) {
+  std::vector<double*> parameter_blocks;
+  for (int facet : cost.facets()) {
+    parameter_blocks.push_back(blocks.normals[facet]);
+    parameter_blocks.push_back(blocks.distances[facet]);
+  }
+  parameter_blocks.push_back(blocks.seat_rotations[photo]);
+  parameter_blocks.push_back(blocks.seat_offsets[photo]);
+  for (int facet : cost.extra_distance_facets())
+    parameter_blocks.push_back(blocks.distances[facet]);
+  return parameter_blocks;
+}
+
 // Moves each beam's predicted pixel to where the current parameters put it, along its
 // fixed path (no re-simulation: cheap, and exact up to the frozen correction). A beam
 // whose path the parameters no longer allow (a refraction turned into total reflection)
@@ -139,13 +190,8 @@ void refresh_pixels(const forward::Stone& cad, const FitParameters& parameters,
     for (PredictedBeam& beam : (*beams)[p]) {
       const TracePositionCost cost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), beam,
                                    Eigen::Vector2d::Zero(), 1.0, n_stone);
-      std::vector<const double*> blocks;
-      for (int facet : cost.facets()) {
-        blocks.push_back(copy.normals_in_stone[facet].data());
-        blocks.push_back(&copy.distances_mm[facet]);
-      }
-      blocks.push_back(copy.seats[p].rotation_aa.data());
-      blocks.push_back(copy.seats[p].offset_mm.data());
+      const std::vector<double*> blocks =
+          position_blocks(cost, blocks_of(&copy), static_cast<int>(p));
       double pixel[2];
       if (!cost(blocks.data(), pixel)) continue;
       beam.pixel = Eigen::Vector2d(pixel[0], pixel[1]);
@@ -196,28 +242,12 @@ double rms_px(const std::vector<MatchedTrace>& matched,
   return std::sqrt(sum / matched.size());
 }
 
-// Every block of the fit, owned by FitParameters.
-struct Blocks {
-  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
-};
-
-Blocks blocks_of(FitParameters* p) {
-  Blocks b;
-  for (auto& n : p->normals_in_stone) b.normals.push_back(n.data());
-  for (double& d : p->distances_mm) b.distances.push_back(&d);
-  for (SeatPose& s : p->seats) {
-    b.seat_rotations.push_back(s.rotation_aa.data());
-    b.seat_offsets.push_back(s.offset_mm.data());
-  }
-  return b;
-}
-
 struct ProblemSetup {
   const std::vector<PhotoObservation>* photos;
   const forward::Stone* cad;
   const FitParameters* prior;
   const ReconstructOptions* options;
-  std::set<const double*> held;  // blocks held constant at their prior value
+  HeldFacets held;               // held constant at their prior value
   double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
   FacetTiers tiers;              // for the coarse model of the first passes
   // Distances are fitted only once the rounds are over: trace positions barely determine
@@ -225,6 +255,7 @@ struct ProblemSetup {
   // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
   // derails the next match (measured: docs/reconstruction.md).
   bool distances_free = false;
+  std::vector<double> log10_flux_scales;  // per photo, for the flux residuals
 };
 
 void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
@@ -262,23 +293,37 @@ TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m
                            detected.pixel, sigma_px, n_stone);
 }
 
+// The trace's flux against the prediction's, once the beams carry distance slopes (the
+// distance rounds): what determines the distances that positions leave open.
+void add_flux_residual(const ProblemSetup& setup, const MatchedTrace& m, const Blocks& blocks,
+                       ceres::Problem* problem) {
+  const double sigma_decades = setup.options->flux_sigma_decades;
+  const DetectedTrace& detected = (*setup.photos)[m.photo].detected[m.detected];
+  if (!(sigma_decades > 0) || m.beam.distance_slopes.empty() || detected.saturated ||
+      !(detected.flux > 0) || !(m.beam.flux_w > 0) ||
+      m.photo >= static_cast<int>(setup.log10_flux_scales.size()))
+    return;
+  std::vector<double*> parameter_blocks;
+  for (const PredictedBeam::DistanceSlope& slope : m.beam.distance_slopes)
+    parameter_blocks.push_back(blocks.distances[slope.facet]);
+  const TraceFluxCost cost(m.beam, std::log10(detected.flux) - setup.log10_flux_scales[m.photo],
+                           sigma_decades);
+  problem->AddResidualBlock(TraceFluxCost::Create(cost),
+                            new ceres::HuberLoss(setup.options->huber_scale_px), parameter_blocks);
+}
+
 void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
                          const Blocks& blocks, ceres::Problem* problem) {
   for (const MatchedTrace& m : matched) {
     const TracePositionCost cost = position_cost(setup, m);
-    std::vector<double*> parameter_blocks;
-    for (int facet : cost.facets()) {
-      parameter_blocks.push_back(blocks.normals[facet]);
-      parameter_blocks.push_back(blocks.distances[facet]);
-    }
-    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
-    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
+    const std::vector<double*> parameter_blocks = position_blocks(cost, blocks, m.photo);
     // A path the current parameters do not allow (a refraction now beyond the critical
     // angle) cannot give a residual: leave the trace out until the next simulation.
     double residual[2];
     if (!cost(parameter_blocks.data(), residual)) continue;
     problem->AddResidualBlock(TracePositionCost::Create(cost), trace_loss(setup, cost.sigma_px()),
                               parameter_blocks);
+    add_flux_residual(setup, m, blocks, problem);
   }
 }
 
@@ -288,6 +333,26 @@ struct SolveOutcome {
   std::string report;
 };
 
+// Both fits, the free facets' and the coarse tiers', with the options' tolerances on one
+// thread (a batch runs one fit per core).
+SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem) {
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_solver_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.gradient_tolerance = 1e-12;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, problem, &summary);
+  SolveOutcome outcome;
+  outcome.iterations = static_cast<int>(summary.iterations.size());
+  outcome.usable = summary.IsSolutionUsable();
+  outcome.report = summary.BriefReport();
+  return outcome;
+}
+
 SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
                    FitParameters* parameters, FitCovariance* covariance) {
   ceres::Problem::Options problem_options;
@@ -296,25 +361,12 @@ SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& m
   const Blocks blocks = blocks_of(parameters);
   add_priors(setup, blocks, &problem);
   add_trace_residuals(setup, matched, blocks, &problem);
-  for (const double* block : setup.held)
-    problem.SetParameterBlockConstant(const_cast<double*>(block));
+  for (int facet : setup.held.normals) problem.SetParameterBlockConstant(blocks.normals[facet]);
+  for (int facet : setup.held.distances) problem.SetParameterBlockConstant(blocks.distances[facet]);
   if (!setup.options->fit_distances || !setup.distances_free)
     for (double* block : blocks.distances) problem.SetParameterBlockConstant(block);
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = setup.options->max_solver_iterations;
-  solver_options.function_tolerance = setup.options->function_tolerance;
-  solver_options.parameter_tolerance = setup.options->parameter_tolerance;
-  solver_options.gradient_tolerance = 1e-12;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  SolveOutcome outcome;
-  outcome.iterations = static_cast<int>(summary.iterations.size());
-  outcome.usable = summary.IsSolutionUsable();
-  outcome.report = summary.BriefReport();
+  const SolveOutcome outcome = run_solver(*setup.options, &problem);
   if (covariance)
     *covariance = compute_fit_covariance(&problem, blocks.normals, blocks.distances,
                                          blocks.seat_rotations, blocks.seat_offsets);
@@ -354,16 +406,7 @@ SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTra
     problem.AddResidualBlock(TierTiltCost::Create(cost), trace_loss(setup, position.sigma_px()),
                              parameter_blocks);
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = setup.options->max_solver_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  SolveOutcome outcome;
-  outcome.iterations = static_cast<int>(summary.iterations.size());
-  outcome.usable = summary.IsSolutionUsable();
+  const SolveOutcome outcome = run_solver(*setup.options, &problem);
   const std::vector<Eigen::Vector3d> normals = tier_normals(setup.tiers, *tier_angles_rad);
   for (std::size_t i = 0; i < normals.size(); ++i)
     parameters->normals_in_stone[i] = {normals[i].x(), normals[i].y(), normals[i].z()};
@@ -449,30 +492,28 @@ std::vector<Eigen::Vector2d> pixels_of(const std::vector<PredictedBeam>& beams) 
   return pixels;
 }
 
-// The blocks no trace constrains beyond their prior: held there in the final pass.
-std::set<const double*> undetermined_blocks(const FitCovariance& covariance,
-                                            FitParameters* parameters,
-                                            const ReconstructOptions& options) {
-  std::set<const double*> held;
-  const Blocks blocks = blocks_of(parameters);
+// The facets no trace constrains beyond their prior: held there in the final pass.
+// An invalid covariance determines nothing: every facet is held.
+HeldFacets undetermined_facets(const FitCovariance& covariance, std::size_t facets,
+                               const ReconstructOptions& options) {
+  HeldFacets held;
   const double ratio = options.determined_ratio;
-  for (std::size_t i = 0; i < blocks.normals.size(); ++i) {
+  for (std::size_t i = 0; i < facets; ++i) {
+    const int facet = static_cast<int>(i);
     if (covariance.normal_tangent_sigma_rad(i) * kDegPerRad >
         ratio * options.prior.facet_normal_deg)
-      held.insert(blocks.normals[i]);
+      held.normals.insert(facet);
     if (covariance.distance_sigma_mm(i) > ratio * options.prior.facet_distance_mm)
-      held.insert(blocks.distances[i]);
+      held.distances.insert(facet);
   }
   return held;
 }
 
-void reset_held_to_prior(const std::set<const double*>& held, const FitParameters& prior,
+void reset_held_to_prior(const HeldFacets& held, const FitParameters& prior,
                          FitParameters* parameters) {
-  const Blocks now = blocks_of(parameters);
-  for (std::size_t i = 0; i < now.normals.size(); ++i) {
-    if (held.count(now.normals[i])) parameters->normals_in_stone[i] = prior.normals_in_stone[i];
-    if (held.count(now.distances[i])) parameters->distances_mm[i] = prior.distances_mm[i];
-  }
+  for (int facet : held.normals)
+    parameters->normals_in_stone[facet] = prior.normals_in_stone[facet];
+  for (int facet : held.distances) parameters->distances_mm[facet] = prior.distances_mm[facet];
 }
 
 struct FitState {
@@ -481,6 +522,48 @@ struct FitState {
   std::vector<double> flux_scales;      // per photo; empty until a pass after the first matched
   double flux_weight = 0.0;             // of the matching, per decade^2 (supported_flux_weight)
 };
+
+// Facets with fewer than two matched traces get a direct search (inverse/facet_search.h)
+// from the current fit; returns how many moved.
+int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
+                         const RoundMatches& matches, const ReconstructOptions& options,
+                         FitState* state, const std::function<void(const std::string&)>& progress) {
+  constexpr int kSeenTraces = 2;
+  std::vector<int> traces_of_facet(cad.facets.size(), 0);
+  for (const MatchedTrace& m : matches.matched) {
+    std::set<int> facets(m.beam.path.begin(), m.beam.path.end());
+    for (int f : facets) ++traces_of_facet[f];
+  }
+  int moved = 0;
+  for (std::size_t f = 0; f < cad.facets.size(); ++f) {
+    if (traces_of_facet[f] >= kSeenTraces) continue;
+    const int facet = static_cast<int>(f);
+    const auto beams = simulate(cad, state->parameters, photos, options);
+    std::vector<std::vector<int>> free_detections(photos.size());
+    std::vector<std::vector<bool>> taken(photos.size());
+    for (std::size_t p = 0; p < photos.size(); ++p)
+      taken[p].assign(photos[p].detected.size(), false);
+    for (const MatchedTrace& m : matches.matched)
+      if (std::find(m.beam.path.begin(), m.beam.path.end(), facet) == m.beam.path.end())
+        taken[m.photo][m.detected] = true;
+    for (std::size_t p = 0; p < photos.size(); ++p)
+      for (std::size_t j = 0; j < taken[p].size(); ++j)
+        if (!taken[p][j]) free_detections[p].push_back(static_cast<int>(j));
+    const std::optional<FacetSearchResult> found = search_facet_normal(
+        cad, state->parameters, facet, photos, beams, free_detections, FacetSearchOptions{});
+    if (!found) continue;
+    state->parameters.normals_in_stone[f] = found->normal_in_stone;
+    ++moved;
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "facet %s (%d matched traces): searched, its beams now land on %d free "
+                  "detections (%d before)",
+                  cad.facets[f].name.c_str(), traces_of_facet[f], found->explained,
+                  found->explained_before);
+    progress(line);
+  }
+  return moved;
+}
 
 // How the first pass of a round matches.
 struct MatchVariant {
@@ -522,6 +605,7 @@ RoundMatches run_passes(const PassContext& c, int round,
     const FitParameters start = state->parameters;
     const std::vector<double> start_tiers = state->tier_angles_rad;
     const bool coarse = round == 0 && pass < o.coarse_passes;
+    c.setup->log10_flux_scales = state->flux_scales;
     const SolveOutcome outcome =
         coarse ? solve_tiers(*c.setup, matches.matched, &state->tier_angles_rad, &state->parameters)
                : solve(*c.setup, matches.matched, &state->parameters, nullptr);
@@ -609,7 +693,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   };
 
   const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
-  ProblemSetup setup{&photos, &cad, &prior, &options, {}, 0.0, facet_tiers(cad)};
+  ProblemSetup setup{&photos, &cad, &prior, &options, {}, 0.0, facet_tiers(cad), false, {}};
 
   FitState state{prior, std::vector<double>(setup.tiers.tiers, 0.0), {}, options.match_flux_weight};
   RoundMatches matches;
@@ -617,10 +701,15 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   std::vector<MatchedTrace> previous;
   const double final_gate_px = options.gate_schedule_px.back();
   const PassContext context{&setup, &cad, &photos, &options, &result, progress};
-  for (int round = 0; round < options.max_rounds; ++round) {
+  int distance_rounds = 0;
+  int matching_rounds_left = options.max_rounds;
+  bool searched = false;  // for facets no trace constrains (inverse/facet_search.h)
+  for (int round = 0;; ++round) {
     const RoundPlan plan = round_plan(options, round);
-    const std::vector<std::vector<PredictedBeam>> simulated =
+    std::vector<std::vector<PredictedBeam>> simulated =
         simulate(cad, state.parameters, photos, options);
+    if (setup.distances_free)
+      attach_distance_slopes(cad, state.parameters, photos, options, &simulated);
     if (round == 0) {
       cad_prediction = simulated;
       state.flux_scales = rank_flux_scales(simulated, photos);
@@ -637,7 +726,21 @@ ReconstructResult reconstruct(const forward::Stone& cad,
     const bool settled = plan.gate_px <= final_gate_px && same_matches(matches.matched, previous) &&
                          largest_step(before, state.parameters) < 0.1;
     previous = matches.matched;
-    if (settled) break;
+    if (setup.distances_free) {
+      if (settled || ++distance_rounds >= kDistanceRounds) break;
+    } else if (settled || --matching_rounds_left <= 0) {
+      if (!searched) {
+        searched = true;
+        if (search_unseen_facets(cad, photos, matches, options, &state, progress) > 0) {
+          previous.clear();
+          matching_rounds_left = 2;  // match the found facets' traces and fit them
+          continue;
+        }
+      }
+      if (!options.fit_distances) break;
+      setup.distances_free = true;
+      progress("the matches have settled: the distances are set free");
+    }
   }
   FitParameters& parameters = state.parameters;
   const std::vector<double>& flux_scales = state.flux_scales;
@@ -645,8 +748,9 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   // Which parameters the photos determine; the rest go back to the prior and stay there.
   FitCovariance covariance;
   setup.distances_free = true;
+  setup.log10_flux_scales = flux_scales;
   solve(setup, matches.matched, &parameters, &covariance);
-  setup.held = undetermined_blocks(covariance, &parameters, options);
+  setup.held = undetermined_facets(covariance, cad.facets.size(), options);
   if (!setup.held.empty()) {
     reset_held_to_prior(setup.held, prior, &parameters);
     const SolveOutcome outcome = solve(setup, matches.matched, &parameters, &covariance);

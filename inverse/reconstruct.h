@@ -80,6 +80,13 @@ struct ReconstructOptions {
   // polygon shapes leave ~0.3 px errors that the detector's own sigma does not include.
   double min_sigma_px = 0.3;
   bool fit_distances = true;
+  // Once the matches have settled, the distances are fitted from the traces' centroids
+  // (inverse/distance_slopes.h) and, if this is > 0, their fluxes as well: a residual per
+  // matched trace, log10 of detected over predicted flux, in units of this sigma. Off by
+  // default: with fluxes moved to first order by the distances alone, a brilliant's
+  // distances came out worse than from the centroids (14-25 um rms against 8-16 um,
+  // docs/reconstruction.md).
+  double flux_sigma_decades = 0.0;
   // Parameters whose posterior sigma exceeds this fraction of the prior sigma are "not
   // determined by the photos" and held at their prior value in the final pass.
   double determined_ratio = 0.5;

@@ -7,13 +7,20 @@
 // Snell's law, screen and camera maps the forward model uses.
 //
 // Parameter blocks, in order: for each distinct facet of the path (first appearance) its
-// normal (3) and distance (1); then the photo's seat rotation (3) and offset (3).
+// normal (3) and distance (1); then the photo's seat rotation (3) and offset (3); then the
+// distance (1) of each facet of the beam's distance slopes that is not on the path.
+//
+// The correction (energy centroid - central ray) is frozen, except for its first-order
+// change with facet distances when the beam carries distance slopes: a beam clipped by
+// facet edges changes its cross-section, and so its centroid, as the facets move, by up to
+// a few pixels per 10 um on a brilliant's slivers, while its central ray barely moves.
 
 #include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "calib/rig.h"
@@ -68,10 +75,23 @@ class TracePositionCost {
         facets_.push_back(facet);
     }
     max_facet_ = *std::max_element(facets_.begin(), facets_.end());
+    for (const PredictedBeam::DistanceSlope& slope : beam.distance_slopes) {
+      const auto on_path = std::find(facets_.begin(), facets_.end(), slope.facet);
+      if (on_path != facets_.end()) {
+        slope_block_.push_back(2 * static_cast<int>(on_path - facets_.begin()) + 1);
+      } else {
+        slope_block_.push_back(2 * static_cast<int>(facets_.size()) + 2 +
+                               static_cast<int>(extra_facets_.size()));
+        extra_facets_.push_back(slope.facet);
+      }
+    }
   }
 
   // The distinct facets of the path, in parameter-block order.
   const std::vector<int>& facets() const { return facets_; }
+  // The facets whose distance moves the correction without being on the path, in
+  // parameter-block order after the seat's blocks.
+  const std::vector<int>& extra_distance_facets() const { return extra_facets_; }
   const calib::Rig& rig() const { return *rig_; }
   const Eigen::Matrix3d& base_rotation() const { return base_rotation_; }
   const PredictedBeam& beam() const { return beam_; }
@@ -93,6 +113,12 @@ class TracePositionCost {
     if (!beam_pixel(*rig_, base_rotation_, beam_, n_stone_, planes, parameters[2 * facets_.size()],
                     parameters[2 * facets_.size() + 1], &pixel))
       return false;
+    for (std::size_t k = 0; k < slope_block_.size(); ++k) {
+      const PredictedBeam::DistanceSlope& slope = beam_.distance_slopes[k];
+      const T moved_mm = parameters[slope_block_[k]][0] - slope.distance_mm;
+      pixel[0] += moved_mm * slope.correction_px_per_mm.x();
+      pixel[1] += moved_mm * slope.correction_px_per_mm.y();
+    }
     residuals[0] = (pixel[0] - detected_px_.x()) / sigma_px_;
     residuals[1] = (pixel[1] - detected_px_.y()) / sigma_px_;
     return true;
@@ -109,6 +135,7 @@ class TracePositionCost {
     }
     function->AddParameterBlock(3);
     function->AddParameterBlock(3);
+    for (std::size_t k = 0; k < cost.extra_facets_.size(); ++k) function->AddParameterBlock(1);
     function->SetNumResiduals(2);
     return function;
   }
@@ -122,6 +149,44 @@ class TracePositionCost {
   double n_stone_;
   std::vector<int> facets_;
   int max_facet_ = 0;
+  std::vector<int> extra_facets_;
+  std::vector<int> slope_block_;  // per distance slope, the index of its distance block
+};
+
+// The flux residual of one matched trace: log10 of the detected flux against the
+// prediction's, moved to first order by the facet distances (the beam's distance slopes:
+// beam areas are what distances change), in units of sigma_decades. The normals' effect
+// on fluxes is left out: positions fix the normals to ~0.01 deg, which changes a flux by
+// well under a per cent. Blocks: the distance (1) of each facet of the slopes, in order.
+class TraceFluxCost {
+ public:
+  TraceFluxCost(const PredictedBeam& beam, double log10_detected_minus_scale, double sigma_decades)
+      : beam_(beam), log10_observed_(log10_detected_minus_scale), sigma_decades_(sigma_decades) {}
+
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residuals) const {
+    T log10_predicted = T(std::log10(beam_.flux_w));
+    for (std::size_t k = 0; k < beam_.distance_slopes.size(); ++k) {
+      const PredictedBeam::DistanceSlope& slope = beam_.distance_slopes[k];
+      log10_predicted += (parameters[k][0] - slope.distance_mm) * slope.log10_flux_per_mm;
+    }
+    residuals[0] = (T(log10_observed_) - log10_predicted) / sigma_decades_;
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const TraceFluxCost& cost) {
+    auto* function =
+        new ceres::DynamicAutoDiffCostFunction<TraceFluxCost, 4>(new TraceFluxCost(cost));
+    for (std::size_t k = 0; k < cost.beam_.distance_slopes.size(); ++k)
+      function->AddParameterBlock(1);
+    function->SetNumResiduals(1);
+    return function;
+  }
+
+ private:
+  PredictedBeam beam_;
+  double log10_observed_;
+  double sigma_decades_;
 };
 
 // The same residual with the facets tied by symmetry (the coarse model of a first round):

@@ -25,6 +25,11 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
       ->capture_default_str();
   command->add_flag("!--no-distances", o->fit_distances,
                     "Hold facet distances at the CAD (fit normals and the seat only)");
+  command
+      ->add_option("--flux-sigma-decades", o->flux_sigma_decades,
+                   "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
+                   "(0: centroids only; docs/reconstruction.md)")
+      ->capture_default_str();
   command->add_option("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most")
       ->capture_default_str();
   command
@@ -67,6 +72,8 @@ void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSett
   positive(o.gate_schedule_px.back(), "--final-gate-px");
   positive(d.gamma, "--gamma");
   positive(d.min_snr, "--min-snr");
+  if (!(o.flux_sigma_decades >= 0) || !std::isfinite(o.flux_sigma_decades))
+    throw InputError("--flux-sigma-decades: must be a finite number >= 0");
   if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
   if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
   if (o.coarse_passes < 0) throw InputError("--coarse-passes: must be >= 0");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "forward/error.h"
+#include "inverse/stone_comparison.h"
 #include "tests/inverse/fit_fixtures.h"
 
 namespace facetlab::inverse {
@@ -37,14 +38,39 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
   EXPECT_LT(fit.rms_px, 0.5);
   EXPECT_GT(fit.rms_cad_px, 10.0);  // the CAD start was far off
   EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.02);
-  // A parameter held at the CAD keeps the CAD's uncertainty.
+  // Distances come from the traces' centroids (inverse/distance_slopes.h); each is as far
+  // from the truth as its own sigma says (3.5 sigma: one of the 17 exceeds it by chance
+  // with p < 1 %).
+  const StoneDifference difference = compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose);
+  for (const FacetDifference& f : difference.facets) {
+    const auto deviation = std::find_if(fit.deviations.begin(), fit.deviations.end(),
+                                        [&](const FacetDeviation& d) { return d.name == f.name; });
+    ASSERT_NE(deviation, fit.deviations.end());
+    EXPECT_LT(std::abs(f.distance_mm), 3.5 * deviation->distance_sigma_mm) << f.name;
+  }
+}
+
+// A parameter the photo does not determine well enough is held at the CAD and keeps the
+// CAD's uncertainty (its prior sigma), not the sigma the fit would give it around the rest
+// of the stone. With determined_ratio 0.2 the crown distances (sigma ~20 um against a 50 um
+// prior) count as not determined.
+TEST(Reconstruct, HeldParametersKeepTheirPriorSigma) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone cad = chaton_8mm();
+  const forward::Stone truth = perturbed(cad, 0.3, 0.02, 13);
+  const forward::StonePose pose = tilted_pose(rig, 0.3, 10.0, Eigen::Vector3d(0.02, 0.01, 0.0));
+  const testing::SyntheticPhoto photo =
+      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 6);
+  ReconstructOptions options;
+  options.determined_ratio = 0.2;
+  const ReconstructResult fit = reconstruct(cad, {photo.observation}, options);
   int held = 0;
   for (const FittedParameter& p : fit.parameters) {
     if (p.determined || p.name.find("photo_") == 0) continue;
     EXPECT_EQ(p.sigma, p.prior_sigma) << p.name;
     ++held;
   }
-  EXPECT_GT(held, 0);  // the chaton's crown distances are not determined by positions
+  EXPECT_GT(held, 0);
 }
 
 // The same with the first passes tied by symmetry (one slope per tier of facets): the

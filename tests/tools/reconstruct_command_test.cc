@@ -37,8 +37,8 @@ forward::StonePose pose_from_fit(const nlohmann::json& fitted) {
 // Issue 6's chaton target on a rendered photo with noise (testdata/demo/README.md): the
 // facets were off by up to 0.5 deg and 20 um and the stone tilted 0.4 deg and 40 um off
 // centre; every facet normal must come back within 0.02 deg (in the rig frame, the frame
-// the photo measures). Distances are reported with their sigmas; positions determine them
-// only to tens of micrometres, which is what the prior allows (docs/reconstruction.md).
+// the photo measures). Distances are reported with their sigmas; the traces' centroids
+// determine them to 8-22 um (docs/reconstruction.md).
 TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   const std::string dir = temp_dir("reconstruct_demo");
   const test::CliRun run = test::facetlab(
@@ -58,7 +58,7 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
       inverse::compare_in_rig(stone, pose_from_fit(fitted), truth, truth_pose);
   EXPECT_EQ(d.facets.size(), 17u);
   EXPECT_LT(d.worst_normal_deg, 0.02);
-  EXPECT_LT(d.worst_distance_mm, 0.1);  // within two prior sigmas
+  EXPECT_LT(d.worst_distance_mm, 0.05);  // 2.5 times the largest sigma (crown, ~20 um)
   const std::string html = read_text_file(dir + "/report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
 
@@ -91,6 +91,10 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
                        " --prior-normal-deg -1");
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("--prior-normal-deg"), std::string::npos) << run.out;
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
+                       " --flux-sigma-decades -0.1");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("--flux-sigma-decades"), std::string::npos) << run.out;
   // Detections that match nothing: a detections JSON with one far-off trace.
   write_file_atomically(dir + "/far.json",
                         R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"

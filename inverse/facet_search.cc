@@ -1,0 +1,145 @@
+#include "inverse/facet_search.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "inverse/trace_cost.h"
+
+namespace facetlab::inverse {
+namespace {
+
+constexpr double kRadPerDeg = M_PI / 180.0;
+
+// The facet's beams in one photo, with what they need to be moved along their paths.
+struct PhotoBeams {
+  const PhotoObservation* photo;
+  const SeatPose* seat;
+  Eigen::Matrix3d base_rotation;
+  double n_stone;
+  std::vector<const PredictedBeam*> beams;
+  std::vector<Eigen::Vector2d> free_px;
+};
+
+// How many beams land within landing_px of a free detection (each detection explains
+// one beam at most: the nearest), and the sum of their squared distances.
+struct Score {
+  int explained = 0;
+  double sum_squares_px2 = 0.0;
+  bool better_than(const Score& o) const {
+    return explained > o.explained ||
+           (explained == o.explained && sum_squares_px2 < o.sum_squares_px2);
+  }
+};
+
+Score score_normal(const std::vector<PhotoBeams>& photos,
+                   std::vector<forward::Plane<double>>* planes, int facet,
+                   const Eigen::Vector3d& normal, double landing_px) {
+  (*planes)[facet].normal = normal;
+  Score score;
+  std::vector<int> taken;
+  for (const PhotoBeams& p : photos) {
+    taken.clear();
+    for (const PredictedBeam* beam : p.beams) {
+      Eigen::Vector2d pixel;
+      if (!beam_pixel(p.photo->rig, p.base_rotation, *beam, p.n_stone, *planes,
+                      p.seat->rotation_aa.data(), p.seat->offset_mm.data(), &pixel))
+        continue;
+      int best = -1;
+      double best_px = landing_px;
+      for (std::size_t j = 0; j < p.free_px.size(); ++j) {
+        const double d = (p.free_px[j] - pixel).norm();
+        if (d < best_px) best_px = d, best = static_cast<int>(j);
+      }
+      if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
+      taken.push_back(best);
+      ++score.explained;
+      score.sum_squares_px2 += best_px * best_px;
+    }
+  }
+  return score;
+}
+
+}  // namespace
+
+std::optional<FacetSearchResult> search_facet_normal(
+    const forward::Stone& cad, const FitParameters& parameters, int facet,
+    const std::vector<PhotoObservation>& photos,
+    const std::vector<std::vector<PredictedBeam>>& beams,
+    const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
+  std::vector<PhotoBeams> facet_beams;
+  for (std::size_t p = 0; p < photos.size(); ++p) {
+    PhotoBeams pb{&photos[p],
+                  &parameters.seats[p],
+                  seat_base_rotation(photos[p].rig, photos[p].turn_deg),
+                  cad.material.refractive_index.at(photos[p].rig.laser.wavelength_nm),
+                  {},
+                  {}};
+    for (const PredictedBeam& beam : beams[p])
+      if (std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end())
+        pb.beams.push_back(&beam);
+    for (int j : free_detections[p]) pb.free_px.push_back(photos[p].detected[j].pixel);
+    facet_beams.push_back(std::move(pb));
+  }
+
+  std::vector<forward::Plane<double>> planes(parameters.distances_mm.size());
+  for (std::size_t f = 0; f < planes.size(); ++f) {
+    const auto& n = parameters.normals_in_stone[f];
+    planes[f].normal = Eigen::Vector3d(n[0], n[1], n[2]).normalized();
+    planes[f].distance_mm = parameters.distances_mm[f];
+  }
+  const Eigen::Vector3d current = planes[facet].normal;
+  // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
+  // current + u e1 + v e2, normalised.
+  const Eigen::Vector3d e1 = current.unitOrthogonal(), e2 = current.cross(e1);
+  auto normal_at = [&](double u_rad, double v_rad) {
+    return (current + u_rad * e1 + v_rad * e2).normalized();
+  };
+
+  const double step_rad = options.coarse_step_deg * kRadPerDeg;
+  const double max_rad = options.max_deg * kRadPerDeg;
+  struct Candidate {
+    Score score;
+    double u, v;
+  };
+  auto by_score = [](const Candidate& a, const Candidate& b) {
+    return a.score.better_than(b.score);
+  };
+  std::vector<Candidate> coarse;
+  const int n = static_cast<int>(std::round(max_rad / step_rad));
+  for (int i = -n; i <= n; ++i) {
+    for (int j = -n; j <= n; ++j) {
+      const double u = i * step_rad, v = j * step_rad;
+      if (u * u + v * v > max_rad * max_rad) continue;
+      const Score s =
+          score_normal(facet_beams, &planes, facet, normal_at(u, v), options.coarse_landing_px);
+      if (s.explained > 0) coarse.push_back({s, u, v});
+    }
+  }
+  const std::size_t kept =
+      std::min<std::size_t>(coarse.size(), static_cast<std::size_t>(options.coarse_candidates));
+  std::partial_sort(coarse.begin(), coarse.begin() + kept, coarse.end(), by_score);
+
+  const Score before = score_normal(facet_beams, &planes, facet, current, options.fine_landing_px);
+  Candidate best{before, 0.0, 0.0};
+  const double fine_rad = options.fine_step_deg * kRadPerDeg;
+  const int m = static_cast<int>(std::round(step_rad / fine_rad));
+  for (std::size_t c = 0; c < kept; ++c) {
+    for (int i = -m; i <= m; ++i) {
+      for (int j = -m; j <= m; ++j) {
+        const double u = coarse[c].u + i * fine_rad, v = coarse[c].v + j * fine_rad;
+        if (u * u + v * v > max_rad * max_rad) continue;
+        const Score s =
+            score_normal(facet_beams, &planes, facet, normal_at(u, v), options.fine_landing_px);
+        if (s.better_than(best.score)) best = {s, u, v};
+      }
+    }
+  }
+
+  if (best.score.explained < options.min_explained || best.score.explained <= before.explained)
+    return std::nullopt;
+  const Eigen::Vector3d normal = normal_at(best.u, best.v);
+  return FacetSearchResult{
+      {normal.x(), normal.y(), normal.z()}, best.score.explained, before.explained};
+}
+
+}  // namespace facetlab::inverse
