@@ -12,8 +12,10 @@
 //   (detected once, outside the timed loop).
 // - BM_Basin: the share of 8 seeds whose worst rig-frame facet normal error is < 0.02 deg,
 //   for facets perturbed by up to 0.25 ... 1.5 deg and the stone tilted by as much.
-// - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, which does not
-//   converge yet (docs/reconstruction.md, "Known limits").
+// - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
+//   to 0.2 ... 0.5 deg, from one photo and from two (the stone turned 22.5 deg between
+//   them): the worst facet error, over all facets and over those the fit says the photos
+//   determine, and how many normals it holds at the CAD.
 //
 // After the tables come the demo fit's per-facet errors (normals and distances, with the
 // fit's own sigmas) and the detector's centroid errors on the demo photo (isolated and
@@ -276,27 +278,75 @@ BENCHMARK(BM_Basin)
 // The round brilliant (57 facets) from its CAD, facets off by up to 0.5 deg and 20 um, the
 // stone tilted 0.5 deg, one photo of synthetic detections (argument: the seed). It does not
 // converge yet: the worst error stays far above issue 6's 0.05 deg.
-void BM_Brilliant_Synthetic(benchmark::State& state) {
-  const unsigned seed = static_cast<unsigned>(state.range(0));
+// The brilliant's facets the fit holds at the CAD (not determined by the photos), and the
+// worst rig-frame normal error over the others.
+void set_brilliant_counters(benchmark::State& state, const ReconstructResult& fit,
+                            const inverse::StoneDifference& difference) {
+  set_fit_counters(state, fit, difference);
+  int held = 0;
+  double worst_determined_deg = 0.0;
+  for (const inverse::FacetDifference& f : difference.facets) {
+    bool normal_held = false;
+    for (const inverse::FittedParameter& p : fit.parameters)
+      normal_held |= !p.determined && p.name == f.name + ".slope_dev_deg";
+    held += normal_held ? 1 : 0;
+    if (!normal_held) worst_determined_deg = std::max(worst_determined_deg, f.normal_deg);
+  }
+  state.counters["held_normals"] = held;
+  state.counters["worst_determined_deg"] = worst_determined_deg;
+  state.counters["fit_s"] = fit.time_s;
+}
+
+struct BrilliantCase {
+  forward::Stone cad, truth;
+  std::vector<inverse::PhotoObservation> photos;
+  forward::StonePose pose;  // of the first photo
+  int true_traces = 0;
+};
+
+// The brilliant's facets off by up to max_deg and 20 um, the stone tilted 0.5 deg and
+// 58 um off centre; photos: the first on the rig's seat, the others turned by 22.5 deg
+// (half the 8-fold symmetry) each and seated again (0.3 deg, 50 um).
+BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
   const calib::Rig rig = inverse::testing::lab_rig();
-  const forward::Stone cad = forward::make_cut("round_brilliant", {{"girdle_diameter_mm", 8.0}},
-                                               *forward::named_material("cubic_zirconia"));
-  const forward::Stone truth = inverse::testing::perturbed(cad, 0.5, 0.02, 10 + seed);
-  const forward::StonePose pose =
-      inverse::testing::tilted_pose(rig, 0.5, 40.0 * seed, Eigen::Vector3d(0.05, -0.03, 0.0));
-  const inverse::testing::SyntheticPhoto photo =
-      inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
+  BrilliantCase c;
+  c.cad = inverse::testing::brilliant_8mm();
+  c.truth = inverse::testing::perturbed(c.cad, max_deg, 0.02, 10 + seed);
+  c.pose = inverse::testing::tilted_pose(rig, 0.5, 40.0 * seed, Eigen::Vector3d(0.05, -0.03, 0.0));
+  for (int k = 0; k < photos; ++k) {
+    const double turn_deg = 22.5 * k;
+    forward::StonePose pose = c.pose;
+    if (k > 0) {
+      pose = inverse::testing::tilted_pose(rig, 0.3, 70.0 * k + 40.0 * seed,
+                                           Eigen::Vector3d(-0.03, 0.04, 0.0));
+      pose.rig_from_stone_rotation =
+          pose.rig_from_stone_rotation *
+          Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    inverse::testing::SyntheticPhoto photo =
+        inverse::testing::synthetic_photo(c.truth, pose, rig, 0.1, 0.3, 0.3, seed + 100 * k);
+    photo.observation.turn_deg = turn_deg;
+    c.photos.push_back(photo.observation);
+    c.true_traces += photo.true_traces;
+  }
+  return c;
+}
+
+// Arguments: the perturbation (centidegrees), the seed, the number of photos.
+void BM_Brilliant_Synthetic(benchmark::State& state) {
+  const BrilliantCase c =
+      brilliant_case(0.01 * static_cast<double>(state.range(0)),
+                     static_cast<unsigned>(state.range(1)), static_cast<int>(state.range(2)));
   ReconstructResult fit;
-  for (auto _ : state) fit = inverse::reconstruct(cad, {photo.observation}, ReconstructOptions{});
-  set_fit_counters(state, fit,
-                   inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose));
-  state.counters["true_traces"] = photo.true_traces;
+  for (auto _ : state) fit = inverse::reconstruct(c.cad, c.photos, ReconstructOptions{});
+  set_brilliant_counters(state, fit,
+                         inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose));
+  state.counters["true_traces"] = c.true_traces;
 }
 BENCHMARK(BM_Brilliant_Synthetic)
-    ->Arg(1)
-    ->Arg(2)
-    ->Arg(3)
-    ->ArgName("seed")
+    ->ArgsProduct({{20, 30, 40, 50}, {1, 2, 3}, {1}})
+    ->ArgsProduct({{40, 50}, {1, 2, 3}, {2}})
+    ->ArgNames({"max_centideg", "seed", "photos"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 

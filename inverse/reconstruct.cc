@@ -32,7 +32,7 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 constexpr double kDistanceStepMm = 2e-3;
 // Rounds with the distances free (and the beams' distance slopes), after the matching
 // rounds have settled with the distances held. One: a second moved the distances further
-// (slopes of slivers are not linear over 10 um) and cost 4 s more on a brilliant.
+// (slopes of slivers are not linear over 10 um) and cost 3 s more on a brilliant.
 constexpr int kDistanceRounds = 1;
 
 // A predicted beam matched to a detection in one photo.
@@ -523,12 +523,14 @@ struct FitState {
   double flux_weight = 0.0;             // of the matching, per decade^2 (supported_flux_weight)
 };
 
-// Facets with fewer than two matched traces get a direct search (inverse/facet_search.h)
+// Facets with fewer than four matched traces get a direct search (inverse/facet_search.h)
 // from the current fit; returns how many moved.
 int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
                          const RoundMatches& matches, const ReconstructOptions& options,
                          FitState* state, const std::function<void(const std::string&)>& progress) {
-  constexpr int kSeenTraces = 2;
+  // Fewer than four: a facet with two or three matched traces may have them wrong (the
+  // search moves it only if more of its beams then land, at least three within 1 px).
+  constexpr int kSeenTraces = 4;
   std::vector<int> traces_of_facet(cad.facets.size(), 0);
   for (const MatchedTrace& m : matches.matched) {
     std::set<int> facets(m.beam.path.begin(), m.beam.path.end());

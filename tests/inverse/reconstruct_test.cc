@@ -54,7 +54,7 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
 // CAD's uncertainty (its prior sigma), not the sigma the fit would give it around the rest
 // of the stone. With determined_ratio 0.2 the crown distances (sigma ~20 um against a 50 um
 // prior) count as not determined.
-TEST(Reconstruct, HeldParametersKeepTheirPriorSigma) {
+TEST(ReconstructReleaseOnly, HeldParametersKeepTheirPriorSigma) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.3, 0.02, 13);
