@@ -1,7 +1,5 @@
 #include "inverse/reconstruct.h"
 
-#include <ceres/ceres.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,11 +14,11 @@
 #include "inverse/facet_tiers.h"
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
+#include "inverse/fit_problem.h"
 #include "inverse/fit_results.h"
 #include "inverse/flux_agreement.h"
 #include "inverse/gauge.h"
 #include "inverse/prediction.h"
-#include "inverse/priors.h"
 #include "inverse/trace_cost.h"
 
 namespace facetlab::inverse {
@@ -34,13 +32,6 @@ constexpr double kDistanceStepMm = 2e-3;
 // rounds have settled with the distances held. One: a second moved the distances further
 // (slopes of slivers are not linear over 10 um) and cost 3 s more on a brilliant.
 constexpr int kDistanceRounds = 1;
-
-// A predicted beam matched to a detection in one photo.
-struct MatchedTrace {
-  int photo = 0;
-  PredictedBeam beam;
-  int detected = -1;
-};
 
 struct RoundMatches {
   std::vector<MatchedTrace> matched;
@@ -144,37 +135,6 @@ BeamSelection select_beams(const std::vector<std::vector<PredictedBeam>>& predic
   return selection;
 }
 
-// Every block of the fit, owned by FitParameters.
-struct Blocks {
-  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
-};
-
-Blocks blocks_of(FitParameters* p) {
-  Blocks b;
-  for (auto& n : p->normals_in_stone) b.normals.push_back(n.data());
-  for (double& d : p->distances_mm) b.distances.push_back(&d);
-  for (SeatPose& s : p->seats) {
-    b.seat_rotations.push_back(s.rotation_aa.data());
-    b.seat_offsets.push_back(s.offset_mm.data());
-  }
-  return b;
-}
-
-// The blocks of one trace's position residual, in TracePositionCost's order.
-std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks& blocks,
-                                     int photo) {
-  std::vector<double*> parameter_blocks;
-  for (int facet : cost.facets()) {
-    parameter_blocks.push_back(blocks.normals[facet]);
-    parameter_blocks.push_back(blocks.distances[facet]);
-  }
-  parameter_blocks.push_back(blocks.seat_rotations[photo]);
-  parameter_blocks.push_back(blocks.seat_offsets[photo]);
-  for (int facet : cost.extra_distance_facets())
-    parameter_blocks.push_back(blocks.distances[facet]);
-  return parameter_blocks;
-}
-
 // Moves each beam's predicted pixel to where the current parameters put it, along its
 // fixed path (no re-simulation: cheap, and exact up to the frozen correction). A beam
 // whose path the parameters no longer allow (a refraction turned into total reflection)
@@ -240,177 +200,6 @@ double rms_px(const std::vector<MatchedTrace>& matched,
   for (const MatchedTrace& m : matched)
     sum += (m.beam.pixel - photos[m.photo].detected[m.detected].pixel).squaredNorm();
   return std::sqrt(sum / matched.size());
-}
-
-struct ProblemSetup {
-  const std::vector<PhotoObservation>* photos;
-  const forward::Stone* cad;
-  const FitParameters* prior;
-  const ReconstructOptions* options;
-  HeldFacets held;               // held constant at their prior value
-  double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
-  FacetTiers tiers;              // for the coarse model of the first passes
-  // Distances are fitted only once the rounds are over: trace positions barely determine
-  // them (sigma 15-50 um on a brilliant), so inside the rounds they drift by tens of um,
-  // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
-  // derails the next match (measured: docs/reconstruction.md).
-  bool distances_free = false;
-  std::vector<double> log10_flux_scales;  // per photo, for the flux residuals
-};
-
-void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
-  const PriorSigmas& s = setup.options->prior;
-  for (std::size_t i = 0; i < blocks.normals.size(); ++i) {
-    problem->AddResidualBlock(
-        BlockPrior<3>::Create(setup.prior->normals_in_stone[i], s.facet_normal_deg / kDegPerRad),
-        nullptr, blocks.normals[i]);
-    problem->SetManifold(blocks.normals[i], new ceres::SphereManifold<3>());
-    problem->AddResidualBlock(
-        BlockPrior<1>::Create({setup.prior->distances_mm[i]}, s.facet_distance_mm), nullptr,
-        blocks.distances[i]);
-  }
-  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
-    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
-                              nullptr, blocks.seat_rotations[p]);
-    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
-                              blocks.seat_offsets[p]);
-  }
-}
-
-ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px) {
-  const ReconstructOptions& o = *setup.options;
-  if (setup.cauchy_scale_px > 0)
-    return new ceres::CauchyLoss(std::max(o.huber_scale_px, setup.cauchy_scale_px / sigma_px));
-  return new ceres::HuberLoss(o.huber_scale_px);
-}
-
-TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m) {
-  const PhotoObservation& photo = (*setup.photos)[m.photo];
-  const DetectedTrace& detected = photo.detected[m.detected];
-  const double sigma_px = std::max(setup.options->min_sigma_px, detected.sigma_px);
-  const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
-  return TracePositionCost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
-                           detected.pixel, sigma_px, n_stone);
-}
-
-// The trace's flux against the prediction's, once the beams carry distance slopes (the
-// distance rounds): what determines the distances that positions leave open.
-void add_flux_residual(const ProblemSetup& setup, const MatchedTrace& m, const Blocks& blocks,
-                       ceres::Problem* problem) {
-  const double sigma_decades = setup.options->flux_sigma_decades;
-  const DetectedTrace& detected = (*setup.photos)[m.photo].detected[m.detected];
-  if (!(sigma_decades > 0) || m.beam.distance_slopes.empty() || detected.saturated ||
-      !(detected.flux > 0) || !(m.beam.flux_w > 0) ||
-      m.photo >= static_cast<int>(setup.log10_flux_scales.size()))
-    return;
-  std::vector<double*> parameter_blocks;
-  for (const PredictedBeam::DistanceSlope& slope : m.beam.distance_slopes)
-    parameter_blocks.push_back(blocks.distances[slope.facet]);
-  const TraceFluxCost cost(m.beam, std::log10(detected.flux) - setup.log10_flux_scales[m.photo],
-                           sigma_decades);
-  problem->AddResidualBlock(TraceFluxCost::Create(cost),
-                            new ceres::HuberLoss(setup.options->huber_scale_px), parameter_blocks);
-}
-
-void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                         const Blocks& blocks, ceres::Problem* problem) {
-  for (const MatchedTrace& m : matched) {
-    const TracePositionCost cost = position_cost(setup, m);
-    const std::vector<double*> parameter_blocks = position_blocks(cost, blocks, m.photo);
-    // A path the current parameters do not allow (a refraction now beyond the critical
-    // angle) cannot give a residual: leave the trace out until the next simulation.
-    double residual[2];
-    if (!cost(parameter_blocks.data(), residual)) continue;
-    problem->AddResidualBlock(TracePositionCost::Create(cost), trace_loss(setup, cost.sigma_px()),
-                              parameter_blocks);
-    add_flux_residual(setup, m, blocks, problem);
-  }
-}
-
-struct SolveOutcome {
-  int iterations = 0;
-  bool usable = false;
-  std::string report;
-};
-
-// Both fits, the free facets' and the coarse tiers', with the options' tolerances on one
-// thread (a batch runs one fit per core).
-SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem) {
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_solver_iterations;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
-  solver_options.gradient_tolerance = 1e-12;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, problem, &summary);
-  SolveOutcome outcome;
-  outcome.iterations = static_cast<int>(summary.iterations.size());
-  outcome.usable = summary.IsSolutionUsable();
-  outcome.report = summary.BriefReport();
-  return outcome;
-}
-
-SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                   FitParameters* parameters, FitCovariance* covariance) {
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  const Blocks blocks = blocks_of(parameters);
-  add_priors(setup, blocks, &problem);
-  add_trace_residuals(setup, matched, blocks, &problem);
-  for (int facet : setup.held.normals) problem.SetParameterBlockConstant(blocks.normals[facet]);
-  for (int facet : setup.held.distances) problem.SetParameterBlockConstant(blocks.distances[facet]);
-  if (!setup.options->fit_distances || !setup.distances_free)
-    for (double* block : blocks.distances) problem.SetParameterBlockConstant(block);
-
-  const SolveOutcome outcome = run_solver(*setup.options, &problem);
-  if (covariance)
-    *covariance = compute_fit_covariance(&problem, blocks.normals, blocks.distances,
-                                         blocks.seat_rotations, blocks.seat_offsets);
-  return outcome;
-}
-
-// The coarse fit: one slope change per tier (inverse/facet_tiers.h) and the seat poses,
-// from the current tier angles; the facets' normals then follow the tiers.
-SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                         std::vector<double>* tier_angles_rad, FitParameters* parameters) {
-  ceres::Problem problem;
-  const Blocks blocks = blocks_of(parameters);
-  const PriorSigmas& s = setup.options->prior;
-  for (int t = 0; t < setup.tiers.tiers; ++t) {
-    problem.AddResidualBlock(BlockPrior<1>::Create({0.0}, s.facet_normal_deg / kDegPerRad), nullptr,
-                             &(*tier_angles_rad)[t]);
-  }
-  // A flat tier (table, culet) has no slope to change: tilting it is the seat's tilt.
-  for (std::size_t i = 0; i < setup.tiers.tier_of_facet.size(); ++i)
-    if (std::abs(setup.tiers.cad_normal[i].z()) > 1.0 - 1e-12)
-      problem.SetParameterBlockConstant(&(*tier_angles_rad)[setup.tiers.tier_of_facet[i]]);
-  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
-    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
-                             nullptr, blocks.seat_rotations[p]);
-    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
-                             blocks.seat_offsets[p]);
-  }
-  for (const MatchedTrace& m : matched) {
-    const TracePositionCost position = position_cost(setup, m);
-    const TierTiltCost cost(position, &setup.tiers);
-    std::vector<double*> parameter_blocks;
-    for (int tier : cost.tiers()) parameter_blocks.push_back(&(*tier_angles_rad)[tier]);
-    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
-    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
-    double residual[2];
-    if (!cost(parameter_blocks.data(), residual)) continue;
-    problem.AddResidualBlock(TierTiltCost::Create(cost), trace_loss(setup, position.sigma_px()),
-                             parameter_blocks);
-  }
-  const SolveOutcome outcome = run_solver(*setup.options, &problem);
-  const std::vector<Eigen::Vector3d> normals = tier_normals(setup.tiers, *tier_angles_rad);
-  for (std::size_t i = 0; i < normals.size(); ++i)
-    parameters->normals_in_stone[i] = {normals[i].x(), normals[i].y(), normals[i].z()};
-  return outcome;
 }
 
 struct RoundPlan {
@@ -490,30 +279,6 @@ std::vector<Eigen::Vector2d> pixels_of(const std::vector<PredictedBeam>& beams) 
   std::vector<Eigen::Vector2d> pixels;
   for (const PredictedBeam& b : beams) pixels.push_back(b.pixel);
   return pixels;
-}
-
-// The facets no trace constrains beyond their prior: held there in the final pass.
-// An invalid covariance determines nothing: every facet is held.
-HeldFacets undetermined_facets(const FitCovariance& covariance, std::size_t facets,
-                               const ReconstructOptions& options) {
-  HeldFacets held;
-  const double ratio = options.determined_ratio;
-  for (std::size_t i = 0; i < facets; ++i) {
-    const int facet = static_cast<int>(i);
-    if (covariance.normal_tangent_sigma_rad(i) * kDegPerRad >
-        ratio * options.prior.facet_normal_deg)
-      held.normals.insert(facet);
-    if (covariance.distance_sigma_mm(i) > ratio * options.prior.facet_distance_mm)
-      held.distances.insert(facet);
-  }
-  return held;
-}
-
-void reset_held_to_prior(const HeldFacets& held, const FitParameters& prior,
-                         FitParameters* parameters) {
-  for (int facet : held.normals)
-    parameters->normals_in_stone[facet] = prior.normals_in_stone[facet];
-  for (int facet : held.distances) parameters->distances_mm[facet] = prior.distances_mm[facet];
 }
 
 struct FitState {

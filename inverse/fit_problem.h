@@ -1,0 +1,83 @@
+#pragma once
+
+// The Ceres problem of one fit pass (inverse/reconstruct.cc runs the rounds around it):
+// the CAD prior on every block, a position residual per matched trace along its fixed
+// facet path (inverse/trace_cost.h), optionally a flux residual, a robust loss, and the
+// solve. Also which facets the covariance says the photos do not determine.
+
+#include <ceres/problem.h>
+
+#include <set>
+#include <string>
+#include <vector>
+
+#include "forward/stone.h"
+#include "inverse/facet_tiers.h"
+#include "inverse/fit_covariance.h"
+#include "inverse/fit_parameters.h"
+#include "inverse/prediction.h"
+#include "inverse/reconstruct.h"
+#include "inverse/trace_cost.h"
+
+namespace facetlab::inverse {
+
+// A predicted beam matched to a detection in one photo.
+struct MatchedTrace {
+  int photo = 0;
+  PredictedBeam beam;
+  int detected = -1;
+};
+
+// Every block of the fit, owned by FitParameters.
+struct Blocks {
+  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
+};
+
+Blocks blocks_of(FitParameters* parameters);
+
+// The blocks of one trace's position residual, in TracePositionCost's order.
+std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks& blocks,
+                                     int photo);
+
+struct ProblemSetup {
+  const std::vector<PhotoObservation>* photos;
+  const forward::Stone* cad;
+  const FitParameters* prior;
+  const ReconstructOptions* options;
+  HeldFacets held;               // held constant at their prior value
+  double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
+  FacetTiers tiers;              // for the coarse model of the first passes
+  // Distances are fitted only once the rounds are over: trace positions barely determine
+  // them (sigma 15-50 um on a brilliant), so inside the rounds they drift by tens of um,
+  // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
+  // derails the next match (measured: docs/reconstruction.md).
+  bool distances_free = false;
+  std::vector<double> log10_flux_scales;  // per photo, for the flux residuals
+};
+
+struct SolveOutcome {
+  int iterations = 0;
+  bool usable = false;
+  std::string report;
+};
+
+// The free-facet fit of the matched traces from the parameters' current values; with a
+// covariance, also the covariance at the solution.
+SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                   FitParameters* parameters, FitCovariance* covariance);
+
+// The coarse fit: one slope change per tier (inverse/facet_tiers.h) and the seat poses,
+// from the current tier angles; the facets' normals then follow the tiers.
+SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                         std::vector<double>* tier_angles_rad, FitParameters* parameters);
+
+// The facets no trace constrains beyond their prior (posterior sigma above
+// determined_ratio x prior sigma): held there in the final pass. An invalid covariance
+// determines nothing: every facet is held.
+HeldFacets undetermined_facets(const FitCovariance& covariance, std::size_t facets,
+                               const ReconstructOptions& options);
+
+void reset_held_to_prior(const HeldFacets& held, const FitParameters& prior,
+                         FitParameters* parameters);
+
+}  // namespace facetlab::inverse
