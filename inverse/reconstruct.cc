@@ -290,6 +290,22 @@ struct FitState {
 
 // Facets with fewer than four matched traces get a direct search (inverse/facet_search.h)
 // from the current fit; returns how many moved.
+// Per photo, the detections no matched beam avoiding `facet` has taken: those the facet's
+// own beams may claim.
+std::vector<std::vector<int>> free_detections_for(int facet, const RoundMatches& matches,
+                                                  const std::vector<PhotoObservation>& photos) {
+  std::vector<std::vector<bool>> taken(photos.size());
+  for (std::size_t p = 0; p < photos.size(); ++p) taken[p].assign(photos[p].detected.size(), false);
+  for (const MatchedTrace& m : matches.matched)
+    if (std::find(m.beam.path.begin(), m.beam.path.end(), facet) == m.beam.path.end())
+      taken[m.photo][m.detected] = true;
+  std::vector<std::vector<int>> free(photos.size());
+  for (std::size_t p = 0; p < photos.size(); ++p)
+    for (std::size_t j = 0; j < taken[p].size(); ++j)
+      if (!taken[p][j]) free[p].push_back(static_cast<int>(j));
+  return free;
+}
+
 int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
                          const RoundMatches& matches, const ReconstructOptions& options,
                          FitState* state, const std::function<void(const std::string&)>& progress) {
@@ -302,24 +318,17 @@ int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObser
     for (int f : facets) ++traces_of_facet[f];
   }
   int moved = 0;
+  std::vector<std::vector<PredictedBeam>> beams;  // at the current parameters
   for (std::size_t f = 0; f < cad.facets.size(); ++f) {
     if (traces_of_facet[f] >= kSeenTraces) continue;
     const int facet = static_cast<int>(f);
-    const auto beams = simulate(cad, state->parameters, photos, options);
-    std::vector<std::vector<int>> free_detections(photos.size());
-    std::vector<std::vector<bool>> taken(photos.size());
-    for (std::size_t p = 0; p < photos.size(); ++p)
-      taken[p].assign(photos[p].detected.size(), false);
-    for (const MatchedTrace& m : matches.matched)
-      if (std::find(m.beam.path.begin(), m.beam.path.end(), facet) == m.beam.path.end())
-        taken[m.photo][m.detected] = true;
-    for (std::size_t p = 0; p < photos.size(); ++p)
-      for (std::size_t j = 0; j < taken[p].size(); ++j)
-        if (!taken[p][j]) free_detections[p].push_back(static_cast<int>(j));
-    const std::optional<FacetSearchResult> found = search_facet_normal(
-        cad, state->parameters, facet, photos, beams, free_detections, FacetSearchOptions{});
+    if (beams.empty()) beams = simulate(cad, state->parameters, photos, options);
+    const std::optional<FacetSearchResult> found =
+        search_facet_normal(cad, state->parameters, facet, photos, beams,
+                            free_detections_for(facet, matches, photos), FacetSearchOptions{});
     if (!found) continue;
     state->parameters.normals_in_stone[f] = found->normal_in_stone;
+    beams.clear();  // the moved facet changes the other facets' beams
     ++moved;
     char line[200];
     std::snprintf(line, sizeof line,
