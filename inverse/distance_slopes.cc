@@ -23,16 +23,6 @@ std::map<PathKey, int> unique_paths(const std::vector<PredictedBeam>& beams) {
   return index;
 }
 
-std::vector<forward::Plane<double>> planes_of(const FitParameters& parameters) {
-  std::vector<forward::Plane<double>> planes(parameters.distances_mm.size());
-  for (std::size_t f = 0; f < planes.size(); ++f) {
-    const auto& n = parameters.normals_in_stone[f];
-    planes[f].normal = Eigen::Vector3d(n[0], n[1], n[2]).normalized();
-    planes[f].distance_mm = parameters.distances_mm[f];
-  }
-  return planes;
-}
-
 }  // namespace
 
 void add_distance_slopes(const forward::Stone& cad, const FitParameters& parameters,
@@ -51,7 +41,7 @@ void add_distance_slopes(const forward::Stone& cad, const FitParameters& paramet
     moved.distances_mm[facet] += step_mm;
     const std::vector<PredictedBeam> moved_beams =
         predict_traces(stone_from_parameters(cad, moved), pose, photo.rig, options);
-    const std::vector<forward::Plane<double>> moved_planes = planes_of(moved);
+    const std::vector<forward::Plane<double>> moved_planes = planes_in_stone(moved);
     for (const auto& [key, moved_index] : unique_paths(moved_beams)) {
       const auto base = base_paths.find(key);
       if (moved_index < 0 || base == base_paths.end() || base->second < 0) continue;

@@ -81,12 +81,7 @@ std::optional<FacetSearchResult> search_facet_normal(
     facet_beams.push_back(std::move(pb));
   }
 
-  std::vector<forward::Plane<double>> planes(parameters.distances_mm.size());
-  for (std::size_t f = 0; f < planes.size(); ++f) {
-    const auto& n = parameters.normals_in_stone[f];
-    planes[f].normal = Eigen::Vector3d(n[0], n[1], n[2]).normalized();
-    planes[f].distance_mm = parameters.distances_mm[f];
-  }
+  std::vector<forward::Plane<double>> planes = planes_in_stone(parameters);
   const Eigen::Vector3d current = planes[facet].normal;
   // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
   // current + u e1 + v e2, normalised.

@@ -1,8 +1,8 @@
 #pragma once
 
-// A facet that no matched trace constrains (on a brilliant: an upper girdle facet, seen
-// only by a few beams reflected inside five times, whose traces move by tens of pixels
-// when it is off by half a degree and so are never matched from the CAD) is searched for
+// A facet that fewer than four matched traces constrain (on a brilliant: an upper girdle
+// facet, seen only by a few beams reflected inside five times, whose traces move by tens of
+// pixels when it is off by half a degree and so are never matched from the CAD) is searched for
 // directly: with the other facets fitted, its beams depend on it alone, so every normal on
 // a grid around its current one is scored by how many of its beams land on a detection
 // that nothing else explains. The consensus of several traces decides, as in RANSAC; a

@@ -93,7 +93,7 @@ json options_json(const ReconstructOptions& options) {
           {"first_round_variants", options.first_round_variants},
           {"coarse_passes", options.coarse_passes},
           {"max_rounds", options.max_rounds},
-          {"huber_scale_px", options.huber_scale_px},
+          {"huber_scale_sigmas", options.huber_scale_sigmas},
           {"early_loss_fraction", options.early_loss_fraction},
           {"min_sigma_px", options.min_sigma_px},
           {"fit_distances", options.fit_distances},

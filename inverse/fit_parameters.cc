@@ -18,6 +18,16 @@ FitParameters initial_parameters(const forward::Stone& cad, int photos) {
   return p;
 }
 
+std::vector<forward::Plane<double>> planes_in_stone(const FitParameters& parameters) {
+  std::vector<forward::Plane<double>> planes(parameters.distances_mm.size());
+  for (std::size_t f = 0; f < planes.size(); ++f) {
+    const auto& n = parameters.normals_in_stone[f];
+    planes[f].normal = Eigen::Vector3d(n[0], n[1], n[2]).normalized();
+    planes[f].distance_mm = parameters.distances_mm[f];
+  }
+  return planes;
+}
+
 forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParameters& parameters) {
   forward::Stone stone = cad;
   for (std::size_t i = 0; i < stone.facets.size(); ++i) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "calib/rig.h"
+#include "forward/cuts/plane.h"
 #include "forward/scene.h"
 #include "forward/stone.h"
 
@@ -37,6 +38,9 @@ struct HeldFacets {
 
 // CAD values and zero seat perturbations.
 FitParameters initial_parameters(const forward::Stone& cad, int photos);
+
+// Every facet's plane (unit normal, distance) in the stone frame, indexed by facet.
+std::vector<forward::Plane<double>> planes_in_stone(const FitParameters& parameters);
 
 // The stone with the parameters' facets (name, group, material, edges of the CAD).
 forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParameters& parameters);

@@ -34,8 +34,8 @@ void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem*
 ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px) {
   const ReconstructOptions& o = *setup.options;
   if (setup.cauchy_scale_px > 0)
-    return new ceres::CauchyLoss(std::max(o.huber_scale_px, setup.cauchy_scale_px / sigma_px));
-  return new ceres::HuberLoss(o.huber_scale_px);
+    return new ceres::CauchyLoss(std::max(o.huber_scale_sigmas, setup.cauchy_scale_px / sigma_px));
+  return new ceres::HuberLoss(o.huber_scale_sigmas);
 }
 
 TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m) {
@@ -63,7 +63,8 @@ void add_flux_residual(const ProblemSetup& setup, const MatchedTrace& m, const B
   const TraceFluxCost cost(m.beam, std::log10(detected.flux) - setup.log10_flux_scales[m.photo],
                            sigma_decades);
   problem->AddResidualBlock(TraceFluxCost::Create(cost),
-                            new ceres::HuberLoss(setup.options->huber_scale_px), parameter_blocks);
+                            new ceres::HuberLoss(setup.options->huber_scale_sigmas),
+                            parameter_blocks);
 }
 
 void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,

@@ -60,9 +60,11 @@ struct ReconstructOptions {
   // Per round, predictions follow the parameters along their paths and are matched again
   // this many times (the gate shrinking by 0.6 each time) before a re-simulation.
   int passes_per_round = 6;
-  // Matching cost per decade^2 of flux disagreement (inverse/correspondence.h). Fluxes
-  // separate neighbouring traces well (they spread over four decades while a facet error
-  // of 0.5 deg changes a beam's flux by tens of per cent), so they weigh heavily.
+  // The cap on the matching cost per decade^2 of flux disagreement (inverse/correspondence.h).
+  // The weight used is data-driven, 1/(2.5 sigma)^2 from the flux scatter of pairs whose
+  // positions agree (inverse/flux_agreement.h), and at most this: fluxes separate
+  // neighbouring traces well once the stone is close (they spread over four decades while a
+  // facet error of 0.5 deg changes a beam's flux by tens of per cent).
   double match_flux_weight = 16.0;
   // The first round is tried with up to this many matching variants (1-4); the one that
   // explains the most detections is kept.
@@ -71,8 +73,10 @@ struct ReconstructOptions {
   // symmetry (inverse/facet_tiers.h) and the seat, before every facet is set free: few
   // parameters cannot bend to fit the wrong matches of a first match.
   int coarse_passes = 0;
-  int max_rounds = 10;          // simulate/match/fit rounds
-  double huber_scale_px = 2.0;  // robust loss on position residuals, in detector sigmas
+  int max_rounds = 10;  // simulate/match/fit rounds
+  // Robust (Huber) loss on every residual, in the residual's own sigmas (a position's detector
+  // sigma, a flux's flux_sigma_decades).
+  double huber_scale_sigmas = 2.0;
   // Before the last gate, matches may still be wrong: a Cauchy loss of gate / this, in px,
   // keeps a wrong one from pulling the fit.
   double early_loss_fraction = 4.0;

@@ -5,6 +5,7 @@
 #include "calib/photo_renderer.h"
 #include "forward/tracer.h"
 #include "inverse/fit_parameters.h"
+#include "inverse/fit_problem.h"
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
 #include "tests/inverse/fit_fixtures.h"
@@ -105,13 +106,7 @@ TEST(TracePositionCost, ResidualIsZeroAtThePredictionAndJacobiansMatchNumeric) {
     const TracePositionCost cost(&rig, seat_base_rotation(rig, 0.0), beam, beam.pixel, 0.1,
                                  n_stone);
     std::unique_ptr<ceres::CostFunction> function(TracePositionCost::Create(cost));
-    std::vector<double*> blocks;
-    for (int facet : cost.facets()) {
-      blocks.push_back(parameters.normals_in_stone[facet].data());
-      blocks.push_back(&parameters.distances_mm[facet]);
-    }
-    blocks.push_back(parameters.seats[0].rotation_aa.data());
-    blocks.push_back(parameters.seats[0].offset_mm.data());
+    const std::vector<double*> blocks = position_blocks(cost, blocks_of(&parameters), 0);
     double residuals[2];
     ASSERT_TRUE(function->Evaluate(blocks.data(), residuals, nullptr));
     EXPECT_NEAR(residuals[0], 0.0, 1e-7) << beam.events;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "inverse/facet_search.h"
+#include "inverse/fit_problem.h"
 #include "inverse/trace_cost.h"
 #include "tests/inverse/fit_fixtures.h"
 
@@ -65,14 +66,7 @@ TEST(DistanceSlopes, PredictHowTheCentroidsMoveWithTheDistances) {
     auto model_px = [&](const PredictedBeam& b) {
       const TracePositionCost cost(&rig, seat_base_rotation(rig, 0.0), b, Eigen::Vector2d::Zero(),
                                    1.0, n);
-      std::vector<double*> blocks;
-      for (int facet : cost.facets()) {
-        blocks.push_back(copy.normals_in_stone[facet].data());
-        blocks.push_back(&copy.distances_mm[facet]);
-      }
-      blocks.push_back(copy.seats[0].rotation_aa.data());
-      blocks.push_back(copy.seats[0].offset_mm.data());
-      for (int facet : cost.extra_distance_facets()) blocks.push_back(&copy.distances_mm[facet]);
+      const std::vector<double*> blocks = position_blocks(cost, blocks_of(&copy), 0);
       double pixel[2] = {0.0, 0.0};
       EXPECT_TRUE(cost(blocks.data(), pixel));
       return Eigen::Vector2d(pixel[0], pixel[1]);
