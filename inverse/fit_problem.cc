@@ -23,28 +23,7 @@ void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem*
         BlockPrior<1>::Create({setup.prior->distances_mm[i]}, s.facet_distance_mm), nullptr,
         blocks.distances[i]);
   }
-  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
-    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
-                              nullptr, blocks.seat_rotations[p]);
-    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
-                              blocks.seat_offsets[p]);
-  }
-}
-
-ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px) {
-  const ReconstructOptions& o = *setup.options;
-  if (setup.cauchy_scale_px > 0)
-    return new ceres::CauchyLoss(std::max(o.huber_scale_sigmas, setup.cauchy_scale_px / sigma_px));
-  return new ceres::HuberLoss(o.huber_scale_sigmas);
-}
-
-TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m) {
-  const PhotoObservation& photo = (*setup.photos)[m.photo];
-  const DetectedTrace& detected = photo.detected[m.detected];
-  const double sigma_px = std::max(setup.options->min_sigma_px, detected.sigma_px);
-  const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
-  return TracePositionCost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
-                           detected.pixel, sigma_px, n_stone);
+  add_seat_priors(setup, blocks, problem);
 }
 
 // The trace's flux against the prediction's, once the beams carry distance slopes (the
@@ -82,8 +61,34 @@ void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTra
   }
 }
 
-// Both fits, the free facets' and the coarse tiers', with the options' tolerances on one
-// thread (a batch runs one fit per core).
+}  // namespace
+
+void add_seat_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
+  const PriorSigmas& s = setup.options->prior;
+  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
+    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
+                              nullptr, blocks.seat_rotations[p]);
+    problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
+                              blocks.seat_offsets[p]);
+  }
+}
+
+ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px) {
+  const ReconstructOptions& o = *setup.options;
+  if (setup.cauchy_scale_px > 0)
+    return new ceres::CauchyLoss(std::max(o.huber_scale_sigmas, setup.cauchy_scale_px / sigma_px));
+  return new ceres::HuberLoss(o.huber_scale_sigmas);
+}
+
+TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m) {
+  const PhotoObservation& photo = (*setup.photos)[m.photo];
+  const DetectedTrace& detected = photo.detected[m.detected];
+  const double sigma_px = std::max(setup.options->min_sigma_px, detected.sigma_px);
+  const double n_stone = setup.cad->material.refractive_index.at(photo.rig.laser.wavelength_nm);
+  return TracePositionCost(&photo.rig, seat_base_rotation(photo.rig, photo.turn_deg), m.beam,
+                           detected.pixel, sigma_px, n_stone);
+}
+
 SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem) {
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
@@ -101,8 +106,6 @@ SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* probl
   outcome.report = summary.BriefReport();
   return outcome;
 }
-
-}  // namespace
 
 Blocks blocks_of(FitParameters* p) {
   Blocks b;
@@ -162,12 +165,7 @@ SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTra
   for (std::size_t i = 0; i < setup.tiers.tier_of_facet.size(); ++i)
     if (std::abs(setup.tiers.cad_normal[i].z()) > 1.0 - 1e-12)
       problem.SetParameterBlockConstant(&(*tier_angles_rad)[setup.tiers.tier_of_facet[i]]);
-  for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
-    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
-                             nullptr, blocks.seat_rotations[p]);
-    problem.AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
-                             blocks.seat_offsets[p]);
-  }
+  add_seat_priors(setup, blocks, &problem);
   for (const MatchedTrace& m : matched) {
     const TracePositionCost position = position_cost(setup, m);
     const TierTiltCost cost(position, &setup.tiers);

@@ -39,14 +39,17 @@ Blocks blocks_of(FitParameters* parameters);
 std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks& blocks,
                                      int photo);
 
+struct CutModel;
+
 struct ProblemSetup {
   const std::vector<PhotoObservation>* photos;
   const forward::Stone* cad;
   const FitParameters* prior;
   const ReconstructOptions* options;
-  HeldFacets held;               // held constant at their prior value
-  double cauchy_scale_px = 0.0;  // > 0: Cauchy loss of this scale instead of Huber
-  FacetTiers tiers;              // for the coarse model of the first passes
+  const CutModel* cut = nullptr;  // the cut model's (inverse/cut_model.h); null: free facets
+  HeldFacets held;                // held constant at their prior value
+  double cauchy_scale_px = 0.0;   // > 0: Cauchy loss of this scale instead of Huber
+  FacetTiers tiers;               // for the coarse model of the first passes
   // Distances are fitted only once the rounds are over: trace positions barely determine
   // them (sigma 15-50 um on a brilliant), so inside the rounds they drift by tens of um,
   // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
@@ -55,11 +58,23 @@ struct ProblemSetup {
   std::vector<double> log10_flux_scales;  // per photo, for the flux residuals
 };
 
+// The seats' CAD prior: no rotation or offset on the seat, with the tolerances as sigmas.
+void add_seat_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem);
+
+// The position residual of a matched trace, with its detection's sigma (floored).
+TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m);
+
+// Cauchy while the gate is wide (setup.cauchy_scale_px > 0), Huber once it is final.
+ceres::LossFunction* trace_loss(const ProblemSetup& setup, double sigma_px);
+
 struct SolveOutcome {
   int iterations = 0;
   bool usable = false;
   std::string report;
 };
+
+// Every fit, with the options' tolerances on one thread (a batch runs one fit per core).
+SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem);
 
 // The free-facet fit of the matched traces from the parameters' current values; with a
 // covariance, also the covariance at the solution.

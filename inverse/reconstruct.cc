@@ -6,9 +6,12 @@
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "forward/error.h"
+#include "inverse/cut_fit.h"
+#include "inverse/cut_model.h"
 #include "inverse/distance_slopes.h"
 #include "inverse/facet_search.h"
 #include "inverse/facet_tiers.h"
@@ -284,6 +287,7 @@ std::vector<Eigen::Vector2d> pixels_of(const std::vector<PredictedBeam>& beams) 
 struct FitState {
   FitParameters parameters;
   std::vector<double> tier_angles_rad;  // the coarse model's, while it is used
+  std::vector<double> cut_values;       // the cut model's (inverse/cut_model.h)
   std::vector<double> flux_scales;      // per photo; empty until a pass after the first matched
   double flux_weight = 0.0;             // of the matching, per decade^2 (supported_flux_weight)
 };
@@ -380,14 +384,21 @@ RoundMatches run_passes(const PassContext& c, int round,
                        std::to_string(gate_px) + " px: is the rig or the stone the right one?");
     const FitParameters start = state->parameters;
     const std::vector<double> start_tiers = state->tier_angles_rad;
+    const std::vector<double> start_cut = state->cut_values;
     const bool coarse = round == 0 && pass < o.coarse_passes;
     c.setup->log10_flux_scales = state->flux_scales;
-    const SolveOutcome outcome =
-        coarse ? solve_tiers(*c.setup, matches.matched, &state->tier_angles_rad, &state->parameters)
-               : solve(*c.setup, matches.matched, &state->parameters, nullptr);
+    SolveOutcome outcome;
+    if (c.setup->cut)
+      outcome = solve_cut(*c.setup, *c.setup->cut, matches.matched, {}, &state->cut_values,
+                          &state->parameters, nullptr);
+    else if (coarse)
+      outcome = solve_tiers(*c.setup, matches.matched, &state->tier_angles_rad, &state->parameters);
+    else
+      outcome = solve(*c.setup, matches.matched, &state->parameters, nullptr);
     if (!outcome.usable) {
       state->parameters = start;
       state->tier_angles_rad = start_tiers;
+      state->cut_values = start_cut;
     }
     c.result->solver_iterations += outcome.iterations;
     c.progress(format_round(round, pass, gate_px,
@@ -469,9 +480,16 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   };
 
   const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
-  ProblemSetup setup{&photos, &cad, &prior, &options, {}, 0.0, facet_tiers(cad), false, {}};
+  std::optional<CutModel> cut;
+  if (options.model == StoneModel::kCut) cut = cut_model_of(cad, options);
+  ProblemSetup setup{&photos, &cad, &prior,           &options, cut ? &*cut : nullptr,
+                     {},      0.0,  facet_tiers(cad), false,    {}};
 
-  FitState state{prior, std::vector<double>(setup.tiers.tiers, 0.0), {}, options.match_flux_weight};
+  FitState state{prior,
+                 std::vector<double>(setup.tiers.tiers, 0.0),
+                 cut ? cut->cad_values : std::vector<double>{},
+                 {},
+                 options.match_flux_weight};
   RoundMatches matches;
   std::vector<std::vector<PredictedBeam>> cad_prediction;
   std::vector<MatchedTrace> previous;
@@ -505,7 +523,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
     if (setup.distances_free) {
       if (settled || ++distance_rounds >= kDistanceRounds) break;
     } else if (settled || --matching_rounds_left <= 0) {
-      if (!searched) {
+      if (!searched && !cut) {  // a cut's facets move together: nothing to search alone
         searched = true;
         if (search_unseen_facets(cad, photos, matches, options, &state, progress) > 0) {
           previous.clear();
@@ -523,10 +541,26 @@ ReconstructResult reconstruct(const forward::Stone& cad,
 
   // Which parameters the photos determine; the rest go back to the prior and stay there.
   FitCovariance covariance;
+  CutCovariance cut_covariance;
+  std::set<int> held_cut_values;
   setup.distances_free = true;
   setup.log10_flux_scales = flux_scales;
-  solve(setup, matches.matched, &parameters, &covariance);
-  setup.held = undetermined_facets(covariance, cad.facets.size(), options);
+  if (cut) {
+    solve_cut(setup, *cut, matches.matched, {}, &state.cut_values, &parameters, &cut_covariance);
+    held_cut_values = undetermined_cut_values(*cut, cut_covariance, options);
+    if (!held_cut_values.empty()) {
+      for (int v : held_cut_values) state.cut_values[v] = cut->cad_values[v];
+      const SolveOutcome outcome = solve_cut(setup, *cut, matches.matched, held_cut_values,
+                                             &state.cut_values, &parameters, &cut_covariance);
+      result.solver_iterations += outcome.iterations;
+      progress("held " + std::to_string(held_cut_values.size()) +
+               " cut parameters the photos do not determine at their CAD value");
+    }
+    covariance = cut_covariance.facets;
+  } else {
+    solve(setup, matches.matched, &parameters, &covariance);
+    setup.held = undetermined_facets(covariance, cad.facets.size(), options);
+  }
   if (!setup.held.empty()) {
     reset_held_to_prior(setup.held, prior, &parameters);
     const SolveOutcome outcome = solve(setup, matches.matched, &parameters, &covariance);
@@ -539,7 +573,7 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   const RoundMatches final_round =
       match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px, false,
                   state.flux_weight, flux_scales);
-  const forward::Stone fitted_stone = stone_from_parameters(cad, parameters);
+  forward::Stone fitted_stone = stone_from_parameters(cad, parameters);
   for (const MatchedTrace& m : final_round.matched) {
     TraceResidual r;
     r.photo = m.photo;
@@ -567,13 +601,22 @@ ReconstructResult reconstruct(const forward::Stone& cad,
         photo_pose(photos[p].rig, photos[p].turn_deg, parameters.seats[p]));
   }
 
-  // Report in the gauge where the fitted stone sits best on the CAD (inverse/gauge.h).
-  const GaugeAlignment gauge = align_to_cad(cad, fitted_stone);
-  result.fitted = apply_gauge(gauge, fitted_stone);
-  for (forward::StonePose& pose : result.fitted_pose) pose = apply_gauge(gauge, pose);
+  if (cut) {
+    // A cut is in its own frame (girdle plane z = 0, axis z): no gauge to choose.
+    fitted_stone.cut->parameters = cut->parameters_with(state.cut_values);
+    result.fitted = fitted_stone;
+    result.parameters =
+        cut_value_parameters(*cut, state.cut_values, cut_covariance, held_cut_values);
+  } else {
+    // Report in the gauge where the fitted stone sits best on the CAD (inverse/gauge.h).
+    const GaugeAlignment gauge = align_to_cad(cad, fitted_stone);
+    result.fitted = apply_gauge(gauge, fitted_stone);
+    for (forward::StonePose& pose : result.fitted_pose) pose = apply_gauge(gauge, pose);
+  }
   const FitReportInput report{&cad,        &result.fitted, &result.fitted_pose, &photos,
                               &parameters, &covariance,    &setup.held,         &options};
-  result.parameters = fitted_parameters(report);
+  const std::vector<FittedParameter> facet_and_seat = fitted_parameters(report);
+  result.parameters.insert(result.parameters.end(), facet_and_seat.begin(), facet_and_seat.end());
   result.deviations = facet_deviations(report);
   result.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();

@@ -42,7 +42,14 @@ struct PriorSigmas {
   double seat_offset_mm = 0.1;  // its displacement on the seat, per photo
 };
 
+// How the stone is parameterised (inverse/cut_model.h).
+enum class StoneModel {
+  kFacets,  // every facet free: its normal on the sphere and its distance
+  kCut,     // the cut's own parameters (crown and pavilion angles, table, ...)
+};
+
 struct ReconstructOptions {
+  StoneModel model = StoneModel::kFacets;
   PriorSigmas prior;
   forward::TraceLimits trace_limits{8, 1e-5, 0.0, 200'000};
   // Predicted traces dimmer than this fraction of a photo's brightest one are not matched
@@ -136,8 +143,12 @@ struct PhotoTraces {
 };
 
 struct ReconstructResult {
-  forward::Stone fitted;                        // in the stone frame, CAD facet names
+  // In the stone frame, CAD facet names; with the cut model its cut parameters are the
+  // fitted ones.
+  forward::Stone fitted;
   std::vector<forward::StonePose> fitted_pose;  // per photo, rig_from_stone
+  // With the cut model first the cut's values ("cut.crown_angle_deg": the fitted value, not
+  // a deviation), then, as with free facets, each facet's deviation and the seat poses.
   std::vector<FittedParameter> parameters;
   std::vector<FacetDeviation> deviations;
   std::vector<TraceResidual> residuals;  // matched traces of the final round

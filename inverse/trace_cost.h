@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "calib/rig.h"
@@ -153,6 +154,40 @@ class TracePositionCost {
   std::vector<int> slope_block_;  // per distance slope, the index of its distance block
 };
 
+// The position residual of a trace for facet planes a tied model (tiers, the cut) has
+// computed, indexed by facet: every facet of the path and of the beam's distance slopes
+// must be there. The slopes move the correction by the planes' distances.
+template <typename T>
+bool tied_model_residual(const TracePositionCost& position,
+                         const std::vector<forward::Plane<T>>& planes, const T* seat_aa,
+                         const T* seat_offset, T* residuals) {
+  const PredictedBeam& beam = position.beam();
+  Eigen::Matrix<T, 2, 1> pixel;
+  if (!beam_pixel(position.rig(), position.base_rotation(), beam, position.n_stone(), planes,
+                  seat_aa, seat_offset, &pixel))
+    return false;
+  for (const PredictedBeam::DistanceSlope& slope : beam.distance_slopes) {
+    const T moved_mm = planes[slope.facet].distance_mm - slope.distance_mm;
+    pixel[0] += moved_mm * slope.correction_px_per_mm.x();
+    pixel[1] += moved_mm * slope.correction_px_per_mm.y();
+  }
+  residuals[0] = (pixel[0] - position.detected_px().x()) / position.sigma_px();
+  residuals[1] = (pixel[1] - position.detected_px().y()) / position.sigma_px();
+  return true;
+}
+
+// The Ceres cost of a tied model's functor (owned): `values` blocks of one value, then the
+// photo's seat rotation (3) and offset (3).
+template <typename Cost>
+ceres::CostFunction* tied_model_cost_function(Cost* functor, std::size_t values) {
+  auto* function = new ceres::DynamicAutoDiffCostFunction<Cost, 4>(functor);
+  for (std::size_t k = 0; k < values; ++k) function->AddParameterBlock(1);
+  function->AddParameterBlock(3);
+  function->AddParameterBlock(3);
+  function->SetNumResiduals(2);
+  return function;
+}
+
 // The flux residual of one matched trace: log10 of the detected flux against the
 // prediction's, moved to first order by the facet distances (the beam's distance slopes:
 // beam areas are what distances change), in units of sigma_decades. The normals' effect
@@ -197,6 +232,10 @@ class TierTiltCost {
  public:
   TierTiltCost(const TracePositionCost& position, const FacetTiers* tiers)
       : position_(position), tiers_(tiers) {
+    // The coarse passes come before the distances are free: no beam has slopes yet, and
+    // the tiers' planes cover the path only.
+    if (!position.beam().distance_slopes.empty())
+      throw std::logic_error("TierTiltCost: a beam with distance slopes");
     for (int facet : position.facets()) {
       const int tier = tiers->tier_of_facet[facet];
       if (std::find(tiers_used_.begin(), tiers_used_.end(), tier) == tiers_used_.end())
@@ -222,24 +261,12 @@ class TierTiltCost {
                              sin(angle) * tiers_->slope_direction[facet].cast<T>();
       planes[facet].distance_mm = T(tiers_->cad_distance_mm[facet]);
     }
-    Eigen::Matrix<T, 2, 1> pixel;
     const std::size_t n = tiers_used_.size();
-    if (!beam_pixel(position_.rig(), position_.base_rotation(), position_.beam(),
-                    position_.n_stone(), planes, parameters[n], parameters[n + 1], &pixel))
-      return false;
-    residuals[0] = (pixel[0] - position_.detected_px().x()) / position_.sigma_px();
-    residuals[1] = (pixel[1] - position_.detected_px().y()) / position_.sigma_px();
-    return true;
+    return tied_model_residual(position_, planes, parameters[n], parameters[n + 1], residuals);
   }
 
   static ceres::CostFunction* Create(const TierTiltCost& cost) {
-    auto* function =
-        new ceres::DynamicAutoDiffCostFunction<TierTiltCost, 4>(new TierTiltCost(cost));
-    for (std::size_t k = 0; k < cost.tiers_used_.size(); ++k) function->AddParameterBlock(1);
-    function->AddParameterBlock(3);
-    function->AddParameterBlock(3);
-    function->SetNumResiduals(2);
-    return function;
+    return tied_model_cost_function(new TierTiltCost(cost), cost.tiers_used_.size());
   }
 
  private:

@@ -1,0 +1,89 @@
+#include "inverse/cut_model.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+
+#include "forward/cuts.h"
+#include "forward/error.h"
+
+namespace facetlab::inverse {
+namespace {
+
+// A parameter whose facets do not exist in the CAD (zero girdle or culet) would change the
+// facet set if it moved; a count is not continuous.
+bool fittable(const forward::CutParameterInfo& info, const std::map<std::string, double>& cad) {
+  if (info.unit == "count") return false;
+  if (info.name == "girdle_thickness_pct" || info.name == "culet_pct")
+    return cad.at(info.name) > 0.0;
+  return true;
+}
+
+double prior_sigma(const forward::CutParameterInfo& info, const PriorSigmas& prior,
+                   double girdle_diameter_mm) {
+  if (info.unit == "deg") return prior.facet_normal_deg;
+  if (info.unit == "%") return 100.0 * prior.facet_distance_mm / girdle_diameter_mm;
+  return prior.facet_distance_mm;  // mm
+}
+
+// The CAD's facets against the planes of its cut: the model is only the CAD's if they agree.
+void check_planes_match(const forward::Stone& cad, const CutModel& model) {
+  const std::vector<forward::Plane<double>> planes = model.planes(model.cad_values);
+  if (planes.size() != cad.facets.size())
+    throw InputError("reconstruct --model cut: stone '" + cad.name + "' has " +
+                     std::to_string(cad.facets.size()) + " facets, its cut parameters give " +
+                     std::to_string(planes.size()));
+  for (std::size_t i = 0; i < planes.size(); ++i) {
+    const forward::Facet& facet = cad.facets[i];
+    const double normal_error = (planes[i].normal - facet.normal_in_stone.normalized()).norm();
+    const double distance_error_mm = std::abs(planes[i].distance_mm - facet.distance_mm);
+    if (normal_error > 1e-7 || distance_error_mm > 1e-7)
+      throw InputError("reconstruct --model cut: facet '" + facet.name + "' of stone '" + cad.name +
+                       "' is not where its cut parameters put it (edited after it was "
+                       "made?): use --model facets");
+  }
+}
+
+}  // namespace
+
+std::vector<forward::Plane<double>> CutModel::planes(const std::vector<double>& values) const {
+  std::vector<const double*> blocks;
+  for (const double& v : values) blocks.push_back(&v);
+  return planes<double>(blocks.data());
+}
+
+std::map<std::string, double> CutModel::parameters_with(const std::vector<double>& values) const {
+  std::map<std::string, double> out = cad_parameters;
+  for (std::size_t k = 0; k < names.size(); ++k) out[names[k]] = values[k];
+  return out;
+}
+
+CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& options) {
+  if (!cad.cut)
+    throw InputError("reconstruct --model cut: stone '" + cad.name +
+                     "' has no cut parameters (it was not made by 'facetlab stone make'): use "
+                     "--model facets");
+  const forward::CutInfo* info = forward::find_cut(cad.cut->type);
+  if (!info || (cad.cut->type != "chaton" && cad.cut->type != "round_brilliant"))
+    throw InputError("reconstruct --model cut: cut '" + cad.cut->type +
+                     "' cannot be fitted by its parameters (chaton and round_brilliant can): "
+                     "use --model facets");
+  CutModel model;
+  model.type = cad.cut->type;
+  model.cad_parameters = cad.cut->parameters;
+  for (const forward::CutParameterInfo& p : info->parameters)
+    if (!model.cad_parameters.count(p.name))
+      throw InputError("reconstruct --model cut: stone '" + cad.name + "': cut parameter '" +
+                       p.name + "' missing");
+  const double girdle_diameter_mm = model.cad_parameters.at("girdle_diameter_mm");
+  for (const forward::CutParameterInfo& p : info->parameters) {
+    if (!fittable(p, model.cad_parameters)) continue;
+    if (p.unit == "mm" && !options.fit_distances) continue;  // --no-distances: lengths held
+    model.names.push_back(p.name);
+    model.cad_values.push_back(model.cad_parameters.at(p.name));
+    model.prior_sigmas.push_back(prior_sigma(p, options.prior, girdle_diameter_mm));
+  }
+  check_planes_match(cad, model);
+  return model;
+}
+
+}  // namespace facetlab::inverse
