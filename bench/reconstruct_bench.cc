@@ -12,6 +12,8 @@
 //   (detected once, outside the timed loop).
 // - BM_Basin: the share of 8 seeds whose worst rig-frame facet normal error is < 0.02 deg,
 //   for facets perturbed by up to 0.25 ... 1.5 deg and the stone tilted by as much.
+// - BM_CutModel_*: the cut model (--model cut) on stones cut true to a design that is not
+//   the CAD's, chaton and brilliant; and on the demo photo, whose facets are off one by one.
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
 //   to 0.2 ... 0.5 deg, from one photo and from two (the stone turned 22.5 deg between
 //   them): the worst facet error, over all facets and over those the fit says the photos
@@ -28,6 +30,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -349,6 +352,61 @@ BENCHMARK(BM_Brilliant_Synthetic)
     ->ArgNames({"max_centideg", "seed", "photos"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// The cut model (--model cut, inverse/cut_model.h) on a stone cut true to a design that is
+// not the CAD's (chaton: crown +0.35 deg, pavilion -0.3 deg, table +1.2 %, girdle +30 um;
+// brilliant: crown +0.4 deg, pavilion -0.25 deg, table -1 %, star +2 %, lower half -1.5 %,
+// girdle +30 um), tilted 0.4 deg and 45 um off centre at an azimuth set by the seed;
+// synthetic detections (0.1 px, 30 % missing, 30 % spurious). worst_value_z: the largest
+// |fitted - true| / sigma over the cut values.
+void BM_CutModel_Synthetic(benchmark::State& state) {
+  const bool brilliant = state.range(0) == 1;
+  const unsigned seed = static_cast<unsigned>(state.range(1));
+  const forward::Stone cad =
+      brilliant ? inverse::testing::brilliant_8mm() : inverse::testing::chaton_8mm();
+  const std::map<std::string, double> true_cut =
+      brilliant
+          ? std::map<std::string, double>{{"girdle_diameter_mm", 8.03}, {"crown_angle_deg", 34.9},
+                                          {"pavilion_angle_deg", 40.5}, {"table_pct", 56.0},
+                                          {"star_length_pct", 52.0},    {"lower_girdle_pct", 75.5}}
+          : std::map<std::string, double>{{"girdle_diameter_mm", 8.03},
+                                          {"crown_angle_deg", 40.35},
+                                          {"pavilion_angle_deg", 42.7},
+                                          {"table_pct", 51.2}};
+  const forward::Stone truth = forward::make_cut(cad.cut->type, true_cut, cad.material);
+  const calib::Rig rig = inverse::testing::lab_rig();
+  const forward::StonePose pose =
+      inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
+  const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
+  ReconstructOptions options;
+  options.model = inverse::StoneModel::kCut;
+  ReconstructResult fit;
+  for (auto _ : state) fit = inverse::reconstruct(cad, {photo.observation}, options);
+  set_fit_counters(state, fit,
+                   inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose));
+  double worst_z = 0.0;
+  for (const inverse::FittedParameter& p : fit.parameters)
+    if (p.name.rfind("cut.", 0) == 0)
+      worst_z = std::max(worst_z, std::abs(p.value - true_cut.at(p.name.substr(4))) / p.sigma);
+  state.counters["worst_value_z"] = worst_z;
+  state.counters["true_traces"] = photo.true_traces;
+}
+BENCHMARK(BM_CutModel_Synthetic)
+    ->ArgsProduct({{0, 1}, {1, 2, 3}})
+    ->ArgNames({"brilliant", "seed"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// The cut model where it does not apply: the demo photo's chaton has its facets off one by
+// one (up to 0.5 deg), which no set of cut values reproduces.
+void BM_CutModel_DemoPhoto(benchmark::State& state) {
+  ReconstructOptions options;
+  options.model = inverse::StoneModel::kCut;
+  ReconstructResult fit;
+  for (auto _ : state) fit = inverse::reconstruct(demo().cad, {demo_detections()}, options);
+  set_fit_counters(state, fit, demo_difference(fit));
+}
+BENCHMARK(BM_CutModel_DemoPhoto)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // The demo fit facet by facet: the normals the photo pins down, and the distances it
 // barely sees (rig frame, against the truth), with the fit's own standard deviations.

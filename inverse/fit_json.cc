@@ -74,7 +74,8 @@ json photo_json(const PhotoTraces& photo) {
 json options_json(const ReconstructOptions& options) {
   const PriorSigmas& prior = options.prior;
   const forward::TraceLimits& limits = options.trace_limits;
-  return {{"prior",
+  return {{"model", stone_model_name(options.model)},
+          {"prior",
            {{"facet_normal_deg", prior.facet_normal_deg},
             {"facet_distance_mm", prior.facet_distance_mm},
             {"seat_tilt_deg", prior.seat_tilt_deg},
@@ -114,6 +115,7 @@ json list_json(const std::vector<Item>& items, ToJson to_json_item) {
 
 json fit_section_json(const ReconstructResult& result, const ReconstructOptions& options) {
   json fit;
+  fit["model"] = stone_model_name(options.model);
   fit["rms_px"] = number_or_null(result.rms_px);
   fit["rms_cad_px"] = number_or_null(result.rms_cad_px);
   fit["matched"] = result.matched;

@@ -48,6 +48,11 @@ enum class StoneModel {
   kCut,     // the cut's own parameters (crown and pavilion angles, table, ...)
 };
 
+// "facets", "cut": the name on the command line and in the fit's JSON.
+inline const char* stone_model_name(StoneModel model) {
+  return model == StoneModel::kCut ? "cut" : "facets";
+}
+
 struct ReconstructOptions {
   StoneModel model = StoneModel::kFacets;
   PriorSigmas prior;

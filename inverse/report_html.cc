@@ -552,6 +552,18 @@ std::string reconstruct_report_html(const ReconstructResult& result,
   return out + "</body>\n</html>\n";
 }
 
+// With the cut model, its fitted values on one line: what a user of the cut model reads
+// first ("cut: crown_angle_deg 40.30031 +- 0.00091, table_pct 50.0000 +- 0.6250 (held)").
+std::string cut_values_line(const ReconstructResult& result) {
+  std::string line;
+  for (const FittedParameter& p : result.parameters) {
+    if (p.name.rfind("cut.", 0) != 0) continue;
+    line += (line.empty() ? "cut: " : ", ") + plain(p.name.substr(4)) + " " +
+            ascii_with_sigma(p.value, p.sigma, 4) + (p.determined ? "" : " (held)");
+  }
+  return line.empty() ? line : line + "\n";
+}
+
 std::string format_fit_summary(const ReconstructResult& result) {
   int determined = 0;
   for (const FittedParameter& parameter : result.parameters) determined += parameter.determined;
@@ -562,6 +574,7 @@ std::string format_fit_summary(const ReconstructResult& result) {
   out += std::to_string(result.rounds) + " rounds, " + std::to_string(result.solver_iterations) +
          " solver iterations, " + fixed(result.time_s, 2) + " s; " + std::to_string(determined) +
          " of " + std::to_string(result.parameters.size()) + " parameters determined\n";
+  out += cut_values_line(result);
   const FacetDeviation* normal =
       largest(result.deviations, [](const FacetDeviation& d) { return d.normal_deg; });
   const FacetDeviation* distance =

@@ -1,12 +1,31 @@
 #include "tools/fit_options.h"
 
 #include <cmath>
+#include <map>
+#include <string>
 
 #include "forward/error.h"
 
 namespace facetlab::cli {
 
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
+  const std::map<std::string, inverse::StoneModel> models = {
+      {"facets", inverse::StoneModel::kFacets}, {"cut", inverse::StoneModel::kCut}};
+  command
+      ->add_option("--model", o->model,
+                   "Parameterisation: facets (every facet's normal and distance free) or cut "
+                   "(the cut's own parameters: crown and pavilion angles, table, ...; the CAD "
+                   "must come from 'facetlab stone make'; docs/reconstruction.md)")
+      ->transform(CLI::Validator(
+          [models](std::string& value) -> std::string {
+            const auto found = models.find(value);
+            if (found == models.end()) return "must be facets or cut, not '" + value + "'";
+            value = std::to_string(static_cast<int>(found->second));
+            return "";
+          },
+          ""))
+      ->type_name("facets|cut")
+      ->default_str("facets");
   command
       ->add_option("--prior-normal-deg", o->prior.facet_normal_deg,
                    "CAD tolerance of a facet's normal (one sigma, deg)")

@@ -9,6 +9,7 @@
 #include "forward/error.h"
 #include "forward/json_access.h"
 #include "forward/stone_file.h"
+#include "inverse/cut_model.h"
 #include "inverse/fit_json.h"
 #include "inverse/report_html.h"
 #include "vision/detect_photo.h"
@@ -86,6 +87,8 @@ std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path
 ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   if (job.photos.empty()) throw InputError("reconstruct: give at least one --photo");
   const forward::Stone cad = forward::read_stone_file(job.stone);
+  // A stone the cut model cannot fit is refused before the photos are read and detected.
+  if (job.options.model == inverse::StoneModel::kCut) inverse::cut_model_of(cad, job.options);
   std::vector<inverse::PhotoObservation> observations;
   for (const PhotoInput& photo : job.photos) {
     inverse::PhotoObservation observation;

@@ -145,6 +145,8 @@ TEST(FitJson, ContractKeysHaveTheirTypes) {
     EXPECT_TRUE(fit.at(key).is_array()) << key;
   }
   EXPECT_TRUE(fit.at("options").is_object());
+  EXPECT_EQ(fit.at("model"), "facets");  // the default parameterisation
+  EXPECT_EQ(fit.at("options").at("model"), "facets");
   const json& deviation = fit.at("deviations")[0];
   EXPECT_TRUE(deviation.at("name").is_string());
   for (const char* key : {"normal_deg", "normal_sigma_deg", "distance_mm", "distance_sigma_mm"}) {

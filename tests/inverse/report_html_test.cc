@@ -366,6 +366,20 @@ TEST(FitSummary, SaysRmsMatchedAndTheLargestDeviations) {
   }
 }
 
+// With the cut model the summary's third line gives the cut's values, held ones marked.
+TEST(FitSummary, ListsTheCutValuesOfTheCutModel) {
+  ReconstructResult result = two_photo_result();
+  FittedParameter crown{"cut.crown_angle_deg", 40.30031, 0.00091, 1.0, true};
+  FittedParameter table{"cut.table_pct", 50.0, 0.625, 0.625, false};
+  result.parameters.insert(result.parameters.begin(), {crown, table});
+  const std::string summary = format_fit_summary(result);
+  EXPECT_EQ(count_of(summary, "\n"), 5u);
+  EXPECT_NE(summary.find("\ncut: crown_angle_deg 40.30031 +- 0.00091, table_pct 50.0000 +- 0.6250 "
+                         "(held)\nlargest normal"),
+            std::string::npos)
+      << summary;
+}
+
 TEST(FitSummary, EmptyAndNonFiniteResultsStayReadable) {
   EXPECT_NE(format_fit_summary(ReconstructResult{}).find("no facet deviations\n"),
             std::string::npos);

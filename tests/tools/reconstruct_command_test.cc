@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "calib/rig_json.h"
@@ -106,7 +109,63 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   run = test::facetlab("reconstruct --photo " + dir + "/broken.json --rig " + kRig + stone);
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("broken.json: /traces/0/pixel"), std::string::npos) << run.out;
+  // An unknown parameterisation, and the cut model of a stone that has no cut parameters.
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
+                       " --model tiers");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("--model: must be facets or cut, not 'tiers'"), std::string::npos)
+      << run.out;
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig +
+                       " --stone " + kSource + "/testdata/trichecker12.asc --out " + out +
+                       " --model cut");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("has no cut parameters"), std::string::npos) << run.out;
+  EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// The cut model as a user runs it: a chaton cut true to its design but not to the CAD's
+// numbers is made, photographed (rendered with noise, tilted and off-centre on its seat as
+// in the demo) and fitted with --model cut from the demo's CAD. The fitted stone file
+// carries the fitted cut parameters, each within 3.5 of its own sigma of the truth, and
+// every facet lands within issue 6's 0.02 deg.
+TEST(ReconstructCliReleaseOnly, CutModelFromARenderedPhotoOfATrueCut) {
+  const std::string dir = temp_dir("reconstruct_cut");
+  const std::map<std::string, double> truth_cut = {{"girdle_diameter_mm", 8.0},
+                                                   {"crown_angle_deg", 40.3},
+                                                   {"pavilion_angle_deg", 42.75},
+                                                   {"table_pct", 51.0}};
+  std::string set;
+  for (const auto& [name, value] : truth_cut) set += " --set " + name + "=" + std::to_string(value);
+  test::CliRun run = test::facetlab("stone make chaton" + set + " --material lead_crystal --out " +
+                                    dir + "/truth.json");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  const std::string truth_rig = kDemo + "lab_plane_truth_pose.json";
+  run = test::facetlab("render --stone " + dir + "/truth.json --rig " + truth_rig + " --out " +
+                       dir + "/photo.png --truth " + dir + "/render_truth.json --seed 3 --bits 8");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  run = test::facetlab("reconstruct --photo " + dir + "/photo.png --rig " + kRig + " --stone " +
+                       kDemo + "chaton_8mm_cad.json --out " + dir + "/fitted.json --model cut");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+
+  const nlohmann::json fitted =
+      parse_json_text(read_text_file(dir + "/fitted.json"), "fitted.json");
+  EXPECT_EQ(fitted.at("fit").at("model"), "cut");
+  int values = 0;
+  for (const nlohmann::json& p : fitted.at("fit").at("parameters")) {
+    const std::string name = p.at("name");
+    if (name.rfind("cut.", 0) != 0) continue;
+    ++values;
+    const double value = p.at("value"), sigma = p.at("sigma");
+    EXPECT_EQ(fitted.at("cut").at("parameters").at(name.substr(4)).get<double>(), value) << name;
+    EXPECT_LT(std::abs(value - truth_cut.at(name.substr(4))), 3.5 * sigma)
+        << name << " = " << value << " +- " << sigma;
+  }
+  EXPECT_EQ(values, 4);
+  const inverse::StoneDifference d = inverse::compare_in_rig(
+      forward::read_stone_file(dir + "/fitted.json"), pose_from_fit(fitted),
+      forward::read_stone_file(dir + "/truth.json"), calib::read_rig_file(truth_rig).stone_pose);
+  EXPECT_LT(d.worst_normal_deg, 0.02);
 }
 
 }  // namespace
