@@ -12,6 +12,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <set>
 
 #include "forward/error.h"
 
@@ -193,15 +194,16 @@ StoneGeometry compute_geometry(const std::vector<Facet>& facets, const std::stri
   CGAL::halfspace_intersection_3(planes.begin(), planes.end(), solid, boost::make_optional(inside));
 
   // The dual hull triangulates planes meeting in one point into several coincident
-  // vertices; exact comparison merges them.
+  // vertices; exact comparison merges them. The vertices are numbered in exact
+  // lexicographic order, not in the mesh's: CGAL's order follows the heap, and the numbering
+  // decides which member of a cluster of nearly coincident corners (merge_close_vertices)
+  // places the merged vertex, so the same facets gave solids that differed at 1e-16 mm, and
+  // traced stones that differed at 1e-13 px, from one call to the next.
   std::vector<Exact::Point_3> exact_vertices;
   {
-    std::map<Exact::Point_3, int> index;  // Point_3 < is exact lexicographic order
-    for (auto v : solid.vertices()) {
-      const auto& p = solid.point(v);
-      if (index.emplace(p, static_cast<int>(exact_vertices.size())).second)
-        exact_vertices.push_back(p);
-    }
+    std::set<Exact::Point_3> sorted;  // Point_3 < is exact lexicographic order
+    for (auto v : solid.vertices()) sorted.insert(solid.point(v));
+    exact_vertices.assign(sorted.begin(), sorted.end());
   }
 
   std::vector<Eigen::Vector3d> rounded;

@@ -5,8 +5,11 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <vector>
 
+#include "forward/cuts.h"
 #include "forward/error.h"
+#include "forward/material.h"
 
 namespace facetlab::forward {
 namespace {
@@ -218,6 +221,34 @@ TEST(StoneGeometry, RandomStonesEulerAndVolume) {
         }
     // Midpoint counting errs by about surface * h / 2 at worst; typically far less.
     EXPECT_NEAR(g.volume_mm3, inside * h * h * h, 0.5 * g.surface_area_mm2 * h * 0.2);
+  }
+}
+
+}  // namespace
+}  // namespace facetlab::forward
+
+namespace facetlab::forward {
+namespace {
+
+// The same facets give the same solid bit for bit, whatever the heap looks like. A
+// brilliant's girdle and table corners are clusters of vertices 1e-16 mm apart that are
+// merged into one; CGAL lists the solid's vertices in an order that follows the heap, so
+// when the merged vertex was the cluster's first in that order, the same stone traced twice
+// in one process differed at 1e-13 px, and equal-flux traces swapped places (a brilliant
+// fit then landed 0.47 or 0.65 deg off depending on what had run before it).
+TEST(StoneGeometry, SameFacetsSameSolidWhateverTheHeap) {
+  const Stone brilliant =
+      make_cut("round_brilliant", {{"girdle_thickness_pct", 2.0}}, *named_material("crown_glass"));
+  const StoneGeometry first = compute_geometry(brilliant.facets, "brilliant");
+  std::vector<std::vector<double>> clutter;
+  for (int round = 0; round < 6; ++round) {
+    for (int k = 0; k < 500; ++k) clutter.emplace_back(1 + (k * 13 + round) % 97, 1.0);
+    for (std::size_t k = round; k < clutter.size(); k += 3) clutter[k] = {};
+    const StoneGeometry again = compute_geometry(brilliant.facets, "brilliant");
+    ASSERT_EQ(again.vertices_in_stone.size(), first.vertices_in_stone.size());
+    for (std::size_t v = 0; v < first.vertices_in_stone.size(); ++v)
+      ASSERT_EQ(again.vertices_in_stone[v], first.vertices_in_stone[v]) << "round " << round;
+    ASSERT_EQ(again.facet_polygons, first.facet_polygons) << "round " << round;
   }
 }
 
