@@ -14,6 +14,8 @@
 //   for facets perturbed by up to 0.25 ... 1.5 deg and the stone tilted by as much.
 // - BM_CutModel_*: the cut model (--model cut) on stones cut true to a design that is not
 //   the CAD's, chaton and brilliant; and on the demo photo, whose facets are off one by one.
+// - BM_CutThenFacets_Synthetic: a brilliant off its CAD as a whole and facet by facet, with
+//   free facets from the CAD and with cut+facets.
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
 //   to 0.2 ... 0.5 deg, from one photo and from two (the stone turned 22.5 deg between
 //   them): the worst facet error, over all facets and over those the fit says the photos
@@ -394,6 +396,41 @@ void BM_CutModel_Synthetic(benchmark::State& state) {
 BENCHMARK(BM_CutModel_Synthetic)
     ->ArgsProduct({{0, 1}, {1, 2, 3}})
     ->ArgNames({"brilliant", "seed"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// A brilliant off its CAD as a whole (the cut values of BM_CutModel_Synthetic) and facet by
+// facet (each facet of that cut turned by up to 0.1 or 0.2 deg, distances moved by up to
+// 10 um), fitted with free facets from the CAD and with cut+facets.
+void BM_CutThenFacets_Synthetic(benchmark::State& state) {
+  const bool staged = state.range(0) == 1;
+  const double facet_deg = 0.01 * static_cast<double>(state.range(1));
+  const unsigned seed = static_cast<unsigned>(state.range(2));
+  const forward::Stone cad = inverse::testing::brilliant_8mm();
+  const forward::Stone design = forward::make_cut("round_brilliant",
+                                                  {{"girdle_diameter_mm", 8.03},
+                                                   {"crown_angle_deg", 34.9},
+                                                   {"pavilion_angle_deg", 40.5},
+                                                   {"table_pct", 56.0},
+                                                   {"star_length_pct", 52.0},
+                                                   {"lower_girdle_pct", 75.5}},
+                                                  cad.material);
+  const forward::Stone truth = inverse::testing::perturbed(design, facet_deg, 0.01, seed);
+  const calib::Rig rig = inverse::testing::lab_rig();
+  const forward::StonePose pose =
+      inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
+  const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
+  ReconstructOptions options;
+  options.model = staged ? inverse::StoneModel::kCutThenFacets : inverse::StoneModel::kFacets;
+  ReconstructResult fit;
+  for (auto _ : state) fit = inverse::reconstruct(cad, {photo.observation}, options);
+  set_brilliant_counters(state, fit,
+                         inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose));
+  state.counters["true_traces"] = photo.true_traces;
+}
+BENCHMARK(BM_CutThenFacets_Synthetic)
+    ->ArgsProduct({{0, 1}, {10, 20}, {1, 2, 3}})
+    ->ArgNames({"cut_first", "facet_centideg", "seed"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 

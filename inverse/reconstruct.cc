@@ -35,6 +35,11 @@ constexpr double kDistanceStepMm = 2e-3;
 // rounds have settled with the distances held. One: a second moved the distances further
 // (slopes of slivers are not linear over 10 um) and cost 3 s more on a brilliant.
 constexpr int kDistanceRounds = 1;
+// The cut stage's final gate (cut+facets): a brilliant's facets off by 0.1 deg on their own
+// move its deep traces by several pixels from where any cut puts them; with the usual 3 px
+// the cut stage matched 78-130 of ~530 traces and landed 0.3-0.5 deg off, with 10 px
+// 323-355 and 0.15-0.21 deg (docs/reconstruction.md).
+constexpr double kCutStageGatePx = 10.0;
 
 struct RoundMatches {
   std::vector<MatchedTrace> matched;
@@ -466,26 +471,33 @@ RoundMatches best_first_round(const PassContext& c, const RoundPlan& plan,
   return best_matches;
 }
 
-}  // namespace
+// The rounds, the held parameters and the report of one fit with the options' model, from
+// `start`: the CAD's values, or the cut stage's of cut+facets. The facets' prior is centred
+// on `start` with the CAD tolerances as its spread (the tolerance says how far a facet
+// strays from its cut), and a facet the photos do not determine is held there; the seats'
+// prior stays centred on the nominal seat.
+struct StageOutcome {
+  ReconstructResult result;
+  FitParameters parameters;  // the solver's (prior gauge)
+};
 
-ReconstructResult reconstruct(const forward::Stone& cad,
-                              const std::vector<PhotoObservation>& photos,
-                              const ReconstructOptions& options) {
+StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
+                       const ReconstructOptions& options, const FitParameters& start) {
   const auto start_time = std::chrono::steady_clock::now();
-  validate_inputs(cad, photos, options);
   ReconstructResult result;
   auto progress = [&](const std::string& line) {
     result.log.push_back(line);
     if (options.progress) options.progress(line);
   };
 
-  const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
+  const FitParameters& prior = start;
+  const FitParameters cad_values = initial_parameters(cad, static_cast<int>(photos.size()));
   std::optional<CutModel> cut;
   if (options.model == StoneModel::kCut) cut = cut_model_of(cad, options);
   ProblemSetup setup{&photos, &cad, &prior,           &options, cut ? &*cut : nullptr,
                      {},      0.0,  facet_tiers(cad), false,    {}};
 
-  FitState state{prior,
+  FitState state{start,
                  std::vector<double>(setup.tiers.tiers, 0.0),
                  cut ? cut->cad_values : std::vector<double>{},
                  {},
@@ -505,7 +517,9 @@ ReconstructResult reconstruct(const forward::Stone& cad,
     if (setup.distances_free)
       attach_distance_slopes(cad, state.parameters, photos, options, &simulated);
     if (round == 0) {
-      cad_prediction = simulated;
+      cad_prediction = largest_step(start, cad_values) == 0.0
+                           ? simulated
+                           : simulate(cad, cad_values, photos, options);
       state.flux_scales = rank_flux_scales(simulated, photos);
     }
     const BeamSelection selection = select_beams(simulated, plan.max_events, plan.max_traces);
@@ -624,6 +638,40 @@ ReconstructResult reconstruct(const forward::Stone& cad,
   std::snprintf(line, sizeof line, "done: %d traces matched, rms %.3f px (CAD %.3f px), %.2f s",
                 result.matched, result.rms_px, result.rms_cad_px, result.time_s);
   progress(line);
+  return {std::move(result), std::move(parameters)};
+}
+
+}  // namespace
+
+ReconstructResult reconstruct(const forward::Stone& cad,
+                              const std::vector<PhotoObservation>& photos,
+                              const ReconstructOptions& options) {
+  validate_inputs(cad, photos, options);
+  const FitParameters prior = initial_parameters(cad, static_cast<int>(photos.size()));
+  if (options.model != StoneModel::kCutThenFacets)
+    return fit_stage(cad, photos, options, prior).result;
+
+  // The cut first: a handful of values that wrong first matches cannot bend, fitted with a
+  // final gate of kCutStageGatePx since the facets' own errors, which the cut cannot
+  // express, move traces by pixels; then every facet free from there.
+  ReconstructOptions cut_options = options;
+  cut_options.model = StoneModel::kCut;
+  for (double& gate_px : cut_options.gate_schedule_px) gate_px = std::max(gate_px, kCutStageGatePx);
+  cut_options.progress = [&options](const std::string& line) {
+    if (options.progress) options.progress("cut stage: " + line);
+  };
+  const StageOutcome cut = fit_stage(cad, photos, cut_options, prior);
+  ReconstructOptions facet_options = options;
+  facet_options.model = StoneModel::kFacets;
+  StageOutcome facets = fit_stage(cad, photos, facet_options, cut.parameters);
+  ReconstructResult& result = facets.result;
+  std::vector<std::string> log;
+  for (const std::string& line : cut.result.log) log.push_back("cut stage: " + line);
+  log.insert(log.end(), result.log.begin(), result.log.end());
+  result.log = std::move(log);
+  result.rounds += cut.result.rounds;
+  result.solver_iterations += cut.result.solver_iterations;
+  result.time_s += cut.result.time_s;
   return result;
 }
 

@@ -46,11 +46,23 @@ struct PriorSigmas {
 enum class StoneModel {
   kFacets,  // every facet free: its normal on the sphere and its distance
   kCut,     // the cut's own parameters (crown and pavilion angles, table, ...)
+  // The cut's parameters first, then every facet free from the cut's fit, with the facets'
+  // prior centred there (the CAD tolerances as its spread): for a stone whose cut is off its
+  // CAD as a whole (a crown angle 0.4 deg off moves every crown facet) and whose facets are
+  // off their cut by a little more each.
+  kCutThenFacets,
 };
 
-// "facets", "cut": the name on the command line and in the fit's JSON.
+// "facets", "cut", "cut+facets": the name on the command line and in the fit's JSON.
 inline const char* stone_model_name(StoneModel model) {
-  return model == StoneModel::kCut ? "cut" : "facets";
+  switch (model) {
+    case StoneModel::kCut:
+      return "cut";
+    case StoneModel::kCutThenFacets:
+      return "cut+facets";
+    default:
+      return "facets";
+  }
 }
 
 struct ReconstructOptions {

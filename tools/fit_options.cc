@@ -10,21 +10,25 @@ namespace facetlab::cli {
 
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
   const std::map<std::string, inverse::StoneModel> models = {
-      {"facets", inverse::StoneModel::kFacets}, {"cut", inverse::StoneModel::kCut}};
+      {"facets", inverse::StoneModel::kFacets},
+      {"cut", inverse::StoneModel::kCut},
+      {"cut+facets", inverse::StoneModel::kCutThenFacets}};
   command
       ->add_option("--model", o->model,
-                   "Parameterisation: facets (every facet's normal and distance free) or cut "
+                   "Parameterisation: facets (every facet's normal and distance free), cut "
                    "(the cut's own parameters: crown and pavilion angles, table, ...; the CAD "
-                   "must come from 'facetlab stone make'; docs/reconstruction.md)")
+                   "must come from 'facetlab stone make') or cut+facets (the cut first, then "
+                   "every facet from there); docs/reconstruction.md")
       ->transform(CLI::Validator(
           [models](std::string& value) -> std::string {
             const auto found = models.find(value);
-            if (found == models.end()) return "must be facets or cut, not '" + value + "'";
+            if (found == models.end())
+              return "must be facets, cut or cut+facets, not '" + value + "'";
             value = std::to_string(static_cast<int>(found->second));
             return "";
           },
           ""))
-      ->type_name("facets|cut")
+      ->type_name("facets|cut|cut+facets")
       ->default_str("facets");
   command
       ->add_option("--prior-normal-deg", o->prior.facet_normal_deg,

@@ -246,5 +246,33 @@ TEST(CutModelFitReleaseOnly, BrilliantCutParametersFromOnePhoto) {
   EXPECT_EQ(expect_cut_values_near(fit, true_cut), 6);
 }
 
+// A brilliant off its CAD as a whole (the cut values of the test above) and facet by facet
+// (each facet of that cut turned by up to 0.1 deg, distances moved by up to 10 um). From
+// the CAD, free facets land 0.6-0.8 deg off (every crown facet starts 0.4 deg away); the
+// cut alone cannot express the facets' own errors; cut+facets fits the cut and then every
+// facet from there: the target, 0.05 deg on every facet, is met (docs/reconstruction.md).
+TEST(CutModelFitReleaseOnly, BrilliantOffItsCutAsAWholeAndFacetByFacet) {
+  const calib::Rig rig = lab_rig();
+  const forward::Stone cad = testing::brilliant_8mm();
+  const forward::Stone design = forward::make_cut("round_brilliant",
+                                                  {{"girdle_diameter_mm", 8.03},
+                                                   {"crown_angle_deg", 34.9},
+                                                   {"pavilion_angle_deg", 40.5},
+                                                   {"table_pct", 56.0},
+                                                   {"star_length_pct", 52.0},
+                                                   {"lower_girdle_pct", 75.5}},
+                                                  cad.material);
+  const forward::Stone truth = testing::perturbed(design, 0.1, 0.01, 3);
+  const forward::StonePose pose = tilted_pose(rig, 0.4, 150.0, Eigen::Vector3d(0.04, 0.02, 0.0));
+  const testing::SyntheticPhoto photo =
+      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 3);
+  ReconstructOptions options;
+  options.model = StoneModel::kCutThenFacets;
+  const ReconstructResult fit = reconstruct(cad, {photo.observation}, options);
+  EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.05);
+  EXPECT_GT(fit.matched, 0.8 * photo.true_traces);
+  EXPECT_NE(fit.log.front().find("cut stage: "), std::string::npos) << fit.log.front();
+}
+
 }  // namespace
 }  // namespace facetlab::inverse

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <string>
+#include <vector>
 
 #include "forward/error.h"
 #include "inverse/stone_comparison.h"

@@ -113,7 +113,8 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
                        " --model tiers");
   EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--model: must be facets or cut, not 'tiers'"), std::string::npos)
+  EXPECT_NE(run.out.find("--model: must be facets, cut or cut+facets, not 'tiers'"),
+            std::string::npos)
       << run.out;
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig +
                        " --stone " + kSource + "/testdata/trichecker12.asc --out " + out +
@@ -121,6 +122,11 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("has no cut parameters"), std::string::npos) << run.out;
   EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig +
+                       " --stone " + kSource + "/testdata/trichecker12.asc --out " + out +
+                       " --model cut+facets");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("has no cut parameters"), std::string::npos) << run.out;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
