@@ -366,15 +366,9 @@ void BM_CutModel_Synthetic(benchmark::State& state) {
   const unsigned seed = static_cast<unsigned>(state.range(1));
   const forward::Stone cad =
       brilliant ? inverse::testing::brilliant_8mm() : inverse::testing::chaton_8mm();
-  const std::map<std::string, double> true_cut =
-      brilliant
-          ? std::map<std::string, double>{{"girdle_diameter_mm", 8.03}, {"crown_angle_deg", 34.9},
-                                          {"pavilion_angle_deg", 40.5}, {"table_pct", 56.0},
-                                          {"star_length_pct", 52.0},    {"lower_girdle_pct", 75.5}}
-          : std::map<std::string, double>{{"girdle_diameter_mm", 8.03},
-                                          {"crown_angle_deg", 40.35},
-                                          {"pavilion_angle_deg", 42.7},
-                                          {"table_pct", 51.2}};
+  const std::map<std::string, double> true_cut = brilliant
+                                                     ? inverse::testing::brilliant_off_cad_cut()
+                                                     : inverse::testing::chaton_off_cad_cut();
   const forward::Stone truth = forward::make_cut(cad.cut->type, true_cut, cad.material);
   const calib::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =
@@ -407,14 +401,8 @@ void BM_CutThenFacets_Synthetic(benchmark::State& state) {
   const double facet_deg = 0.01 * static_cast<double>(state.range(1));
   const unsigned seed = static_cast<unsigned>(state.range(2));
   const forward::Stone cad = inverse::testing::brilliant_8mm();
-  const forward::Stone design = forward::make_cut("round_brilliant",
-                                                  {{"girdle_diameter_mm", 8.03},
-                                                   {"crown_angle_deg", 34.9},
-                                                   {"pavilion_angle_deg", 40.5},
-                                                   {"table_pct", 56.0},
-                                                   {"star_length_pct", 52.0},
-                                                   {"lower_girdle_pct", 75.5}},
-                                                  cad.material);
+  const forward::Stone design =
+      forward::make_cut("round_brilliant", inverse::testing::brilliant_off_cad_cut(), cad.material);
   const forward::Stone truth = inverse::testing::perturbed(design, facet_deg, 0.01, seed);
   const calib::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =

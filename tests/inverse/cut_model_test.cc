@@ -215,10 +215,7 @@ int expect_cut_values_near(const ReconstructResult& fit,
 TEST(CutModelFit, ChatonCutParametersFromOnePhoto) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
-  const std::map<std::string, double> true_cut = {{"girdle_diameter_mm", 8.03},
-                                                  {"crown_angle_deg", 40.35},
-                                                  {"pavilion_angle_deg", 42.7},
-                                                  {"table_pct", 51.2}};
+  const std::map<std::string, double> true_cut = testing::chaton_off_cad_cut();
   const forward::Stone truth = forward::make_cut("chaton", true_cut, cad.material);
   const forward::StonePose pose = tilted_pose(rig, 0.4, 130.0, Eigen::Vector3d(0.04, 0.02, 0.0));
   const ReconstructResult fit = fit_cut(cad, truth, pose, 8);
@@ -235,9 +232,7 @@ TEST(CutModelFit, ChatonCutParametersFromOnePhoto) {
 TEST(CutModelFitReleaseOnly, BrilliantCutParametersFromOnePhoto) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
-  const std::map<std::string, double> true_cut = {
-      {"girdle_diameter_mm", 8.03}, {"crown_angle_deg", 34.9}, {"pavilion_angle_deg", 40.5},
-      {"table_pct", 56.0},          {"star_length_pct", 52.0}, {"lower_girdle_pct", 75.5}};
+  const std::map<std::string, double> true_cut = testing::brilliant_off_cad_cut();
   const forward::Stone truth = forward::make_cut("round_brilliant", true_cut, cad.material);
   const forward::StonePose pose = tilted_pose(rig, 0.4, 130.0, Eigen::Vector3d(0.04, 0.02, 0.0));
   const ReconstructResult fit = fit_cut(cad, truth, pose, 9);
@@ -254,14 +249,8 @@ TEST(CutModelFitReleaseOnly, BrilliantCutParametersFromOnePhoto) {
 TEST(CutModelFitReleaseOnly, BrilliantOffItsCutAsAWholeAndFacetByFacet) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
-  const forward::Stone design = forward::make_cut("round_brilliant",
-                                                  {{"girdle_diameter_mm", 8.03},
-                                                   {"crown_angle_deg", 34.9},
-                                                   {"pavilion_angle_deg", 40.5},
-                                                   {"table_pct", 56.0},
-                                                   {"star_length_pct", 52.0},
-                                                   {"lower_girdle_pct", 75.5}},
-                                                  cad.material);
+  const forward::Stone design =
+      forward::make_cut("round_brilliant", testing::brilliant_off_cad_cut(), cad.material);
   const forward::Stone truth = testing::perturbed(design, 0.1, 0.01, 3);
   const forward::StonePose pose = tilted_pose(rig, 0.4, 150.0, Eigen::Vector3d(0.04, 0.02, 0.0));
   const testing::SyntheticPhoto photo =

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 #include <string>
 
@@ -35,6 +36,21 @@ inline forward::Stone chaton_8mm() {
 inline forward::Stone brilliant_8mm() {
   return forward::make_cut("round_brilliant", {{"girdle_diameter_mm", 8.0}},
                            *forward::named_material("cubic_zirconia"));
+}
+
+// The cut values of a brilliant cut true to a design that is not brilliant_8mm()'s: crown
+// +0.4 deg, pavilion -0.25 deg, table -1 %, star +2 %, lower half -1.5 %, girdle +30 um.
+inline std::map<std::string, double> brilliant_off_cad_cut() {
+  return {{"girdle_diameter_mm", 8.03}, {"crown_angle_deg", 34.9}, {"pavilion_angle_deg", 40.5},
+          {"table_pct", 56.0},          {"star_length_pct", 52.0}, {"lower_girdle_pct", 75.5}};
+}
+
+// The chaton's: crown +0.35 deg, pavilion -0.3 deg, table +1.2 %, girdle +30 um.
+inline std::map<std::string, double> chaton_off_cad_cut() {
+  return {{"girdle_diameter_mm", 8.03},
+          {"crown_angle_deg", 40.35},
+          {"pavilion_angle_deg", 42.7},
+          {"table_pct", 51.2}};
 }
 
 // Every facet normal turned by an angle uniform in [0, max_deg] about a random axis
