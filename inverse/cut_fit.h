@@ -45,7 +45,8 @@ std::set<int> undetermined_cut_values(const CutModel& model, const CutCovariance
                                       const ReconstructOptions& options);
 
 // The report's entries of the cut values: "cut.<name>" with the fitted value (not a
-// deviation) in the name's unit, its sigma, prior sigma and whether the photos determine it.
+// deviation) in the name's unit, its sigma, prior sigma and whether the photos determine it;
+// for the tier model "tier.<name>", a deviation from the CAD.
 std::vector<FittedParameter> cut_value_parameters(const CutModel& model,
                                                   const std::vector<double>& values,
                                                   const CutCovariance& covariance,

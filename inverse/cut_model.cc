@@ -2,9 +2,12 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "forward/cuts.h"
 #include "forward/error.h"
+#include "inverse/facet_tiers.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -83,6 +86,41 @@ CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& optio
     model.prior_sigmas.push_back(prior_sigma(p, options.prior, girdle_diameter_mm));
   }
   check_planes_match(cad, model);
+  return model;
+}
+
+CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& options) {
+  const FacetTiers tiers = facet_tiers(cad);
+  CutModel model;
+  model.type = "tiers";
+  std::vector<int> slope_value(tiers.tiers, -1), distance_value(tiers.tiers, -1);
+  std::vector<bool> named(tiers.tiers, false);
+  for (std::size_t i = 0; i < cad.facets.size(); ++i) {
+    const int tier = tiers.tier_of_facet[i];
+    if (named[tier]) continue;
+    named[tier] = true;
+    const Eigen::Vector3d& n = tiers.cad_normal[i];
+    const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / M_PI;
+    char stem[96];
+    std::snprintf(stem, sizeof stem, "%s_%.2fdeg", cad.facets[i].group.c_str(), slope_deg);
+    // A flat tier has no slope to change: tilting it is the seat's tilt.
+    if (std::abs(n.z()) < 1.0 - 1e-12) {
+      slope_value[tier] = static_cast<int>(model.names.size());
+      model.names.push_back(std::string(stem) + ".slope_dev_deg");
+      model.prior_sigmas.push_back(options.prior.facet_normal_deg);
+    }
+    if (options.fit_distances) {
+      distance_value[tier] = static_cast<int>(model.names.size());
+      model.names.push_back(std::string(stem) + ".distance_dev_mm");
+      model.prior_sigmas.push_back(options.prior.facet_distance_mm);
+    }
+  }
+  model.cad_values.assign(model.names.size(), 0.0);
+  for (std::size_t i = 0; i < cad.facets.size(); ++i) {
+    const int tier = tiers.tier_of_facet[i];
+    model.tier_facets.push_back({slope_value[tier], distance_value[tier], tiers.cad_normal[i],
+                                 tiers.slope_direction[i], tiers.cad_distance_mm[i]});
+  }
   return model;
 }
 

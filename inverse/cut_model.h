@@ -14,7 +14,16 @@
 // never changes. Values are in the catalogue's units (deg, %, mm). Prior sigmas come from
 // the CAD tolerances: an angle has the facet normal's, a length (mm) the facet distance's,
 // a percentage of the girdle diameter D the facet distance's as a share of D.
+//
+// The same machinery fits facets tied by symmetry (type "tiers", `--model tiers`;
+// inverse/facet_tiers.h), for any stone, a GemCad design too: per tier of facets with the
+// same group and CAD slope, one slope change (deg: every facet of the tier turns toward or
+// away from the stone's axis by it, n = cos(a) n_cad + sin(a) e_slope) and one distance
+// change (mm, the same for all of the tier's facets); a flat tier (table, culet) has only
+// the distance. Values are deviations from the CAD, named "<group>_<slope>deg.slope_dev_deg"
+// and "<group>_<slope>deg.distance_dev_mm" (e.g. "crown_40.00deg.slope_dev_deg").
 
+#include <Eigen/Core>
 #include <cmath>
 #include <map>
 #include <string>
@@ -29,7 +38,7 @@
 namespace facetlab::inverse {
 
 struct CutModel {
-  std::string type;                              // "chaton" or "round_brilliant"
+  std::string type;                              // "chaton", "round_brilliant" or "tiers"
   std::vector<std::string> names;                // the fitted parameters, catalogue names
   std::vector<double> cad_values;                // in the units their names say
   std::vector<double> prior_sigmas;              // same units
@@ -44,6 +53,15 @@ struct CutModel {
   // The stone's cut parameters with the fitted values in place of the CAD's.
   std::map<std::string, double> parameters_with(const std::vector<double>& values) const;
 
+  // For type "tiers": per facet its tier's slope and distance value (index into names;
+  // -1: none, a flat tier's slope), CAD normal, slope direction and CAD distance.
+  struct TierFacet {
+    int slope_value = -1, distance_value = -1;
+    Eigen::Vector3d cad_normal, slope_direction;
+    double cad_distance_mm = 0.0;
+  };
+  std::vector<TierFacet> tier_facets;
+
  private:
   template <typename T>
   T value(const T* const* values, const std::string& name) const;
@@ -54,6 +72,9 @@ struct CutModel {
 // model can fit (chaton, round_brilliant), or when its facets are not the planes its cut
 // parameters give (edited after it was made).
 CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& options);
+
+// The tier model of any stone (see above).
+CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& options);
 
 template <typename T>
 T CutModel::value(const T* const* values, const std::string& name) const {
@@ -67,6 +88,20 @@ std::vector<forward::Plane<T>> CutModel::planes(const T* const* values) const {
   constexpr double kRadPerDeg = M_PI / 180.0;
   auto deg = [&](const char* name) { return value(values, name) * kRadPerDeg; };
   auto pct = [&](const char* name) { return value(values, name) * 0.01; };
+  if (type == "tiers") {
+    using std::cos;
+    using std::sin;
+    std::vector<forward::Plane<T>> planes(tier_facets.size());
+    for (std::size_t i = 0; i < tier_facets.size(); ++i) {
+      const TierFacet& f = tier_facets[i];
+      const T angle_rad = f.slope_value < 0 ? T(0.0) : values[f.slope_value][0] * kRadPerDeg;
+      planes[i].normal =
+          cos(angle_rad) * f.cad_normal.cast<T>() + sin(angle_rad) * f.slope_direction.cast<T>();
+      planes[i].distance_mm =
+          f.cad_distance_mm + (f.distance_value < 0 ? T(0.0) : values[f.distance_value][0]);
+    }
+    return planes;
+  }
   if (type == "chaton") {
     forward::ChatonParameters<T> p;
     p.girdle_diameter_mm = value(values, "girdle_diameter_mm");

@@ -494,6 +494,7 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   const FitParameters cad_values = initial_parameters(cad, static_cast<int>(photos.size()));
   std::optional<CutModel> cut;
   if (options.model == StoneModel::kCut) cut = cut_model_of(cad, options);
+  if (options.model == StoneModel::kTiers) cut = tier_model_of(cad, options);
   ProblemSetup setup{&photos, &cad, &prior,           &options, cut ? &*cut : nullptr,
                      {},      0.0,  facet_tiers(cad), false,    {}};
 
@@ -616,8 +617,9 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   }
 
   if (cut) {
-    // A cut is in its own frame (girdle plane z = 0, axis z): no gauge to choose.
-    fitted_stone.cut->parameters = cut->parameters_with(state.cut_values);
+    // A cut (or the CAD's tiers) is in its own frame (girdle plane z = 0, axis z): no gauge
+    // to choose.
+    if (cut->type != "tiers") fitted_stone.cut->parameters = cut->parameters_with(state.cut_values);
     result.fitted = fitted_stone;
     result.parameters =
         cut_value_parameters(*cut, state.cut_values, cut_covariance, held_cut_values);

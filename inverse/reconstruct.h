@@ -51,15 +51,20 @@ enum class StoneModel {
   // CAD as a whole (a crown angle 0.4 deg off moves every crown facet) and whose facets are
   // off their cut by a little more each.
   kCutThenFacets,
+  // Facets tied by symmetry (inverse/facet_tiers.h): per tier one slope and one distance
+  // change; for any stone, a GemCad design too.
+  kTiers,
 };
 
-// "facets", "cut", "cut+facets": the name on the command line and in the fit's JSON.
+// "facets", "cut", "cut+facets", "tiers": the name on the command line and in the fit's JSON.
 inline const char* stone_model_name(StoneModel model) {
   switch (model) {
     case StoneModel::kCut:
       return "cut";
     case StoneModel::kCutThenFacets:
       return "cut+facets";
+    case StoneModel::kTiers:
+      return "tiers";
     default:
       return "facets";
   }

@@ -12,23 +12,25 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
   const std::map<std::string, inverse::StoneModel> models = {
       {"facets", inverse::StoneModel::kFacets},
       {"cut", inverse::StoneModel::kCut},
-      {"cut+facets", inverse::StoneModel::kCutThenFacets}};
+      {"cut+facets", inverse::StoneModel::kCutThenFacets},
+      {"tiers", inverse::StoneModel::kTiers}};
   command
       ->add_option("--model", o->model,
                    "Parameterisation: facets (every facet's normal and distance free), cut "
                    "(the cut's own parameters: crown and pavilion angles, table, ...; the CAD "
-                   "must come from 'facetlab stone make') or cut+facets (the cut first, then "
-                   "every facet from there); docs/reconstruction.md")
+                   "must come from 'facetlab stone make'), cut+facets (the cut first, then "
+                   "every facet from there) or tiers (facets tied by symmetry: one slope and one "
+                   "distance change per tier, any stone); docs/reconstruction.md")
       ->transform(CLI::Validator(
           [models](std::string& value) -> std::string {
             const auto found = models.find(value);
             if (found == models.end())
-              return "must be facets, cut or cut+facets, not '" + value + "'";
+              return "must be facets, cut, cut+facets or tiers, not '" + value + "'";
             value = std::to_string(static_cast<int>(found->second));
             return "";
           },
           ""))
-      ->type_name("facets|cut|cut+facets")
+      ->type_name("facets|cut|cut+facets|tiers")
       ->default_str("facets");
   command
       ->add_option("--prior-normal-deg", o->prior.facet_normal_deg,

@@ -88,7 +88,9 @@ ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   if (job.photos.empty()) throw InputError("reconstruct: give at least one --photo");
   const forward::Stone cad = forward::read_stone_file(job.stone);
   // A stone the cut model cannot fit is refused before the photos are read and detected.
-  if (job.options.model != inverse::StoneModel::kFacets) inverse::cut_model_of(cad, job.options);
+  if (job.options.model == inverse::StoneModel::kCut ||
+      job.options.model == inverse::StoneModel::kCutThenFacets)
+    inverse::cut_model_of(cad, job.options);
   std::vector<inverse::PhotoObservation> observations;
   for (const PhotoInput& photo : job.photos) {
     inverse::PhotoObservation observation;

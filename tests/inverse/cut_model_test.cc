@@ -190,6 +190,39 @@ ReconstructResult fit_cut(const forward::Stone& cad, const forward::Stone& truth
   return reconstruct(cad, {photo.observation}, options);
 }
 
+// The tier model fits any stone, one without cut parameters too: a chaton whose crown is
+// 0.3 deg steeper and whose pavilion is 0.2 deg flatter than the CAD's (which the tiers
+// express exactly: each tier turns as a whole and moves by one distance), fitted from a
+// CAD stripped of its cut parameters. Every facet within 0.02 deg; the crown's and
+// pavilion's slope changes within 3.5 of their sigmas of +0.3 and -0.2 deg.
+TEST(CutModelFit, TiersOfAStoneWithoutCutParameters) {
+  const calib::Rig rig = lab_rig();
+  forward::Stone cad = testing::chaton_8mm();
+  cad.cut.reset();
+  const forward::Stone truth = forward::make_cut(
+      "chaton",
+      {{"girdle_diameter_mm", 8.0}, {"crown_angle_deg", 40.3}, {"pavilion_angle_deg", 42.8}},
+      cad.material);
+  const forward::StonePose pose = tilted_pose(rig, 0.3, 20.0, Eigen::Vector3d(0.03, 0.0, 0.0));
+  const testing::SyntheticPhoto photo =
+      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 4);
+  ReconstructOptions options;
+  options.model = StoneModel::kTiers;
+  const ReconstructResult fit = reconstruct(cad, {photo.observation}, options);
+  EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.02);
+  std::map<std::string, FittedParameter> tier;
+  for (const FittedParameter& p : fit.parameters)
+    if (p.name.rfind("tier.", 0) == 0) tier[p.name.substr(5)] = p;
+  // table (distance), crown and pavilion (slope and distance).
+  ASSERT_EQ(tier.size(), 5u);
+  const FittedParameter& crown = tier["crown_40.00deg.slope_dev_deg"];
+  const FittedParameter& pavilion = tier["pavilion_43.00deg.slope_dev_deg"];
+  EXPECT_NEAR(crown.value, 0.3, 3.5 * crown.sigma);
+  EXPECT_NEAR(pavilion.value, -0.2, 3.5 * pavilion.sigma);
+  EXPECT_LT(crown.sigma, 0.01);
+  EXPECT_FALSE(fit.fitted.cut.has_value());
+}
+
 // Every fitted cut value within 3.5 of its own sigma of the truth; how many there are.
 int expect_cut_values_near(const ReconstructResult& fit,
                            const std::map<std::string, double>& true_cut) {

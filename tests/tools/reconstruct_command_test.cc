@@ -111,9 +111,9 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   EXPECT_NE(run.out.find("broken.json: /traces/0/pixel"), std::string::npos) << run.out;
   // An unknown parameterisation, and the cut model of a stone that has no cut parameters.
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --model tiers");
+                       " --model symmetric");
   EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--model: must be facets, cut or cut+facets, not 'tiers'"),
+  EXPECT_NE(run.out.find("--model: must be facets, cut, cut+facets or tiers, not 'symmetric'"),
             std::string::npos)
       << run.out;
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig +
