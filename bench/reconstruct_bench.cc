@@ -14,6 +14,7 @@
 //   for facets perturbed by up to 0.25 ... 1.5 deg and the stone tilted by as much.
 // - BM_CutModel_*: the cut model (--model cut) on stones cut true to a design that is not
 //   the CAD's, chaton and brilliant; and on the demo photo, whose facets are off one by one.
+// - BM_TierModel_Synthetic: the tier model (--model tiers) on the same stones.
 // - BM_CutThenFacets_Synthetic: a brilliant off its CAD as a whole and facet by facet, with
 //   free facets from the CAD and with cut+facets.
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
@@ -388,6 +389,39 @@ void BM_CutModel_Synthetic(benchmark::State& state) {
   state.counters["true_traces"] = photo.true_traces;
 }
 BENCHMARK(BM_CutModel_Synthetic)
+    ->ArgsProduct({{0, 1}, {1, 2, 3}})
+    ->ArgNames({"brilliant", "seed"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// The tier model (--model tiers) on the same stones as BM_CutModel_Synthetic, from a CAD
+// without cut parameters. A chaton's cut change is a tier change exactly; a brilliant's is
+// not (its star and lower-half lengths turn the upper and lower girdle facets about the
+// axis too, which a tier's slope change does not express).
+void BM_TierModel_Synthetic(benchmark::State& state) {
+  const bool brilliant = state.range(0) == 1;
+  const unsigned seed = static_cast<unsigned>(state.range(1));
+  forward::Stone cad =
+      brilliant ? inverse::testing::brilliant_8mm() : inverse::testing::chaton_8mm();
+  const forward::Stone truth =
+      forward::make_cut(cad.cut->type,
+                        brilliant ? inverse::testing::brilliant_off_cad_cut()
+                                  : inverse::testing::chaton_off_cad_cut(),
+                        cad.material);
+  cad.cut.reset();
+  const calib::Rig rig = inverse::testing::lab_rig();
+  const forward::StonePose pose =
+      inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
+  const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
+  ReconstructOptions options;
+  options.model = inverse::StoneModel::kTiers;
+  ReconstructResult fit;
+  for (auto _ : state) fit = inverse::reconstruct(cad, {photo.observation}, options);
+  set_fit_counters(state, fit,
+                   inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose));
+  state.counters["true_traces"] = photo.true_traces;
+}
+BENCHMARK(BM_TierModel_Synthetic)
     ->ArgsProduct({{0, 1}, {1, 2, 3}})
     ->ArgNames({"brilliant", "seed"})
     ->Unit(benchmark::kMillisecond)
