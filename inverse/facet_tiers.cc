@@ -27,14 +27,4 @@ FacetTiers facet_tiers(const forward::Stone& cad) {
   return tiers;
 }
 
-std::vector<Eigen::Vector3d> tier_normals(const FacetTiers& tiers,
-                                          const std::vector<double>& tier_angle_rad) {
-  std::vector<Eigen::Vector3d> normals;
-  for (std::size_t i = 0; i < tiers.tier_of_facet.size(); ++i) {
-    const double a = tier_angle_rad[tiers.tier_of_facet[i]];
-    normals.push_back(std::cos(a) * tiers.cad_normal[i] + std::sin(a) * tiers.slope_direction[i]);
-  }
-  return normals;
-}
-
 }  // namespace facetlab::inverse

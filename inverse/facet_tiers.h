@@ -2,9 +2,9 @@
 
 // Facets tied by symmetry: a tier is the facets of one group (table, crown, pavilion, ...)
 // with the same CAD slope (angle of the normal to the stone's z axis, to 0.01 deg), such as
-// a chaton's eight crown facets or a brilliant's eight bezels. A first round fits one slope
-// change per tier (inverse/trace_cost.h's TierTiltCost): few parameters, which wrong first
-// matches cannot bend the way they bend 57 free facets.
+// a chaton's eight crown facets or a brilliant's eight bezels. The tier model
+// (inverse/cut_model.h, --model tiers, and the optional coarse first passes) fits one slope
+// and one distance change per tier.
 
 #include <Eigen/Core>
 #include <vector>
@@ -22,9 +22,5 @@ struct FacetTiers {
 };
 
 FacetTiers facet_tiers(const forward::Stone& cad);
-
-// The per-facet normals of tier slope changes (rad).
-std::vector<Eigen::Vector3d> tier_normals(const FacetTiers& tiers,
-                                          const std::vector<double>& tier_angle_rad);
 
 }  // namespace facetlab::inverse

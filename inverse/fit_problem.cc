@@ -152,39 +152,6 @@ SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& m
   return outcome;
 }
 
-SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                         std::vector<double>* tier_angles_rad, FitParameters* parameters) {
-  ceres::Problem problem;
-  const Blocks blocks = blocks_of(parameters);
-  const PriorSigmas& s = setup.options->prior;
-  for (int t = 0; t < setup.tiers.tiers; ++t) {
-    problem.AddResidualBlock(BlockPrior<1>::Create({0.0}, s.facet_normal_deg / kDegPerRad), nullptr,
-                             &(*tier_angles_rad)[t]);
-  }
-  // A flat tier (table, culet) has no slope to change: tilting it is the seat's tilt.
-  for (std::size_t i = 0; i < setup.tiers.tier_of_facet.size(); ++i)
-    if (std::abs(setup.tiers.cad_normal[i].z()) > 1.0 - 1e-12)
-      problem.SetParameterBlockConstant(&(*tier_angles_rad)[setup.tiers.tier_of_facet[i]]);
-  add_seat_priors(setup, blocks, &problem);
-  for (const MatchedTrace& m : matched) {
-    const TracePositionCost position = position_cost(setup, m);
-    const TierTiltCost cost(position, &setup.tiers);
-    std::vector<double*> parameter_blocks;
-    for (int tier : cost.tiers()) parameter_blocks.push_back(&(*tier_angles_rad)[tier]);
-    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
-    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
-    double residual[2];
-    if (!cost(parameter_blocks.data(), residual)) continue;
-    problem.AddResidualBlock(TierTiltCost::Create(cost), trace_loss(setup, position.sigma_px()),
-                             parameter_blocks);
-  }
-  const SolveOutcome outcome = run_solver(*setup.options, &problem);
-  const std::vector<Eigen::Vector3d> normals = tier_normals(setup.tiers, *tier_angles_rad);
-  for (std::size_t i = 0; i < normals.size(); ++i)
-    parameters->normals_in_stone[i] = {normals[i].x(), normals[i].y(), normals[i].z()};
-  return outcome;
-}
-
 HeldFacets undetermined_facets(const FitCovariance& covariance, std::size_t facets,
                                const ReconstructOptions& options) {
   HeldFacets held;

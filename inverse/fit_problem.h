@@ -12,7 +12,6 @@
 #include <vector>
 
 #include "forward/stone.h"
-#include "inverse/facet_tiers.h"
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
 #include "inverse/prediction.h"
@@ -49,7 +48,8 @@ struct ProblemSetup {
   const CutModel* cut = nullptr;  // the cut model's (inverse/cut_model.h); null: free facets
   HeldFacets held;                // held constant at their prior value
   double cauchy_scale_px = 0.0;   // > 0: Cauchy loss of this scale instead of Huber
-  FacetTiers tiers;               // for the coarse model of the first passes
+  // The tier model of the optional coarse first passes (ReconstructOptions::coarse_passes).
+  const CutModel* coarse = nullptr;
   // Distances are fitted only once the rounds are over: trace positions barely determine
   // them (sigma 15-50 um on a brilliant), so inside the rounds they drift by tens of um,
   // which on a brilliant opens and closes sliver beams and changes predicted fluxes and
@@ -80,11 +80,6 @@ SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* probl
 // covariance, also the covariance at the solution.
 SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
                    FitParameters* parameters, FitCovariance* covariance);
-
-// The coarse fit: one slope change per tier (inverse/facet_tiers.h) and the seat poses,
-// from the current tier angles; the facets' normals then follow the tiers.
-SolveOutcome solve_tiers(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                         std::vector<double>* tier_angles_rad, FitParameters* parameters);
 
 // The facets no trace constrains beyond their prior (posterior sigma above
 // determined_ratio x prior sigma): held there in the final pass. An invalid covariance

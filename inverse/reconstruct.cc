@@ -14,7 +14,6 @@
 #include "inverse/cut_model.h"
 #include "inverse/distance_slopes.h"
 #include "inverse/facet_search.h"
-#include "inverse/facet_tiers.h"
 #include "inverse/fit_covariance.h"
 #include "inverse/fit_parameters.h"
 #include "inverse/fit_problem.h"
@@ -291,10 +290,10 @@ std::vector<Eigen::Vector2d> pixels_of(const std::vector<PredictedBeam>& beams) 
 
 struct FitState {
   FitParameters parameters;
-  std::vector<double> tier_angles_rad;  // the coarse model's, while it is used
-  std::vector<double> cut_values;       // the cut model's (inverse/cut_model.h)
-  std::vector<double> flux_scales;      // per photo; empty until a pass after the first matched
-  double flux_weight = 0.0;             // of the matching, per decade^2 (supported_flux_weight)
+  std::vector<double> coarse_values;  // the coarse passes' tier model's
+  std::vector<double> cut_values;     // the cut model's (inverse/cut_model.h)
+  std::vector<double> flux_scales;    // per photo; empty until a pass after the first matched
+  double flux_weight = 0.0;           // of the matching, per decade^2 (supported_flux_weight)
 };
 
 // Facets with fewer than four matched traces get a direct search (inverse/facet_search.h)
@@ -350,6 +349,16 @@ int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObser
   return moved;
 }
 
+// The tier model's distance values: held in the coarse passes, as the matching rounds
+// hold the free facets' distances (fit_problem.h, ProblemSetup::distances_free).
+std::set<int> held_distance_values(const CutModel& tiers) {
+  std::set<int> held;
+  for (std::size_t v = 0; v < tiers.names.size(); ++v)
+    if (tiers.names[v].find(".distance_dev_mm") != std::string::npos)
+      held.insert(static_cast<int>(v));
+  return held;
+}
+
 // How the first pass of a round matches.
 struct MatchVariant {
   double gate_px;
@@ -388,21 +397,23 @@ RoundMatches run_passes(const PassContext& c, int round,
       throw InputError("reconstruct: no predicted trace matches a detected one within " +
                        std::to_string(gate_px) + " px: is the rig or the stone the right one?");
     const FitParameters start = state->parameters;
-    const std::vector<double> start_tiers = state->tier_angles_rad;
+    const std::vector<double> start_coarse = state->coarse_values;
     const std::vector<double> start_cut = state->cut_values;
-    const bool coarse = round == 0 && pass < o.coarse_passes;
+    const bool coarse = round == 0 && pass < o.coarse_passes && c.setup->coarse;
     c.setup->log10_flux_scales = state->flux_scales;
     SolveOutcome outcome;
     if (c.setup->cut)
       outcome = solve_cut(*c.setup, *c.setup->cut, matches.matched, {}, &state->cut_values,
                           &state->parameters, nullptr);
     else if (coarse)
-      outcome = solve_tiers(*c.setup, matches.matched, &state->tier_angles_rad, &state->parameters);
+      outcome = solve_cut(*c.setup, *c.setup->coarse, matches.matched,
+                          held_distance_values(*c.setup->coarse), &state->coarse_values,
+                          &state->parameters, nullptr);
     else
       outcome = solve(*c.setup, matches.matched, &state->parameters, nullptr);
     if (!outcome.usable) {
       state->parameters = start;
-      state->tier_angles_rad = start_tiers;
+      state->coarse_values = start_coarse;
       state->cut_values = start_cut;
     }
     c.result->solver_iterations += outcome.iterations;
@@ -495,11 +506,15 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   std::optional<CutModel> cut;
   if (options.model == StoneModel::kCut) cut = cut_model_of(cad, options);
   if (options.model == StoneModel::kTiers) cut = tier_model_of(cad, options);
-  ProblemSetup setup{&photos, &cad, &prior,           &options, cut ? &*cut : nullptr,
-                     {},      0.0,  facet_tiers(cad), false,    {}};
+  // The coarse first passes' tier model (only with free facets, and only when asked for).
+  std::optional<CutModel> coarse;
+  if (options.coarse_passes > 0 && !cut) coarse = tier_model_of(cad, options);
+  ProblemSetup setup{
+      &photos, &cad, &prior, &options, cut ? &*cut : nullptr, {}, 0.0, coarse ? &*coarse : nullptr,
+      false,   {}};
 
   FitState state{start,
-                 std::vector<double>(setup.tiers.tiers, 0.0),
+                 coarse ? coarse->cad_values : std::vector<double>{},
                  cut ? cut->cad_values : std::vector<double>{},
                  {},
                  options.match_flux_weight};

@@ -99,8 +99,9 @@ struct ReconstructOptions {
   // explains the most detections is kept.
   int first_round_variants = 4;
   // The first round's first passes fit one slope change per tier of facets tied by
-  // symmetry (inverse/facet_tiers.h) and the seat, before every facet is set free: few
-  // parameters cannot bend to fit the wrong matches of a first match.
+  // symmetry and the seat (the tier model of --model tiers, inverse/cut_model.h, with its
+  // distances held) before every facet is set free: few parameters cannot bend to fit the
+  // wrong matches of a first match. Free facets only.
   int coarse_passes = 0;
   int max_rounds = 10;  // simulate/match/fit rounds
   // Robust (Huber) loss on every residual, in the residual's own sigmas (a position's detector

@@ -26,7 +26,6 @@
 
 #include "calib/rig.h"
 #include "inverse/beam_path.h"
-#include "inverse/facet_tiers.h"
 #include "inverse/prediction.h"
 
 namespace facetlab::inverse {
@@ -154,7 +153,7 @@ class TracePositionCost {
   std::vector<int> slope_block_;  // per distance slope, the index of its distance block
 };
 
-// The position residual of a trace for facet planes a tied model (tiers, the cut) has
+// The position residual of a trace for facet planes a tied model (the cut, tiers) has
 // computed, indexed by facet: every facet of the path and of the beam's distance slopes
 // must be there. The slopes move the correction by the planes' distances.
 template <typename T>
@@ -222,57 +221,6 @@ class TraceFluxCost {
   PredictedBeam beam_;
   double log10_observed_;
   double sigma_decades_;
-};
-
-// The same residual with the facets tied by symmetry (the coarse model of a first round):
-// every facet of a tier (inverse/facet_tiers.h) turns its slope by the tier's one angle,
-// n = cos(a) n_cad + sin(a) e_slope, at its CAD distance. Blocks: for each distinct tier
-// of the path its angle (1, rad); then the seat rotation (3) and offset (3).
-class TierTiltCost {
- public:
-  TierTiltCost(const TracePositionCost& position, const FacetTiers* tiers)
-      : position_(position), tiers_(tiers) {
-    // The coarse passes come before the distances are free: no beam has slopes yet, and
-    // the tiers' planes cover the path only.
-    if (!position.beam().distance_slopes.empty())
-      throw std::logic_error("TierTiltCost: a beam with distance slopes");
-    for (int facet : position.facets()) {
-      const int tier = tiers->tier_of_facet[facet];
-      if (std::find(tiers_used_.begin(), tiers_used_.end(), tier) == tiers_used_.end())
-        tiers_used_.push_back(tier);
-    }
-  }
-
-  const std::vector<int>& tiers() const { return tiers_used_; }
-
-  template <typename T>
-  bool operator()(T const* const* parameters, T* residuals) const {
-    using std::cos;
-    using std::sin;
-    const std::vector<int>& facets = position_.facets();
-    const int max_facet = *std::max_element(facets.begin(), facets.end());
-    std::vector<forward::Plane<T>> planes(max_facet + 1);
-    for (int facet : facets) {
-      const int slot = static_cast<int>(
-          std::find(tiers_used_.begin(), tiers_used_.end(), tiers_->tier_of_facet[facet]) -
-          tiers_used_.begin());
-      const T& angle = parameters[slot][0];
-      planes[facet].normal = cos(angle) * tiers_->cad_normal[facet].cast<T>() +
-                             sin(angle) * tiers_->slope_direction[facet].cast<T>();
-      planes[facet].distance_mm = T(tiers_->cad_distance_mm[facet]);
-    }
-    const std::size_t n = tiers_used_.size();
-    return tied_model_residual(position_, planes, parameters[n], parameters[n + 1], residuals);
-  }
-
-  static ceres::CostFunction* Create(const TierTiltCost& cost) {
-    return tied_model_cost_function(new TierTiltCost(cost), cost.tiers_used_.size());
-  }
-
- private:
-  TracePositionCost position_;
-  const FacetTiers* tiers_;
-  std::vector<int> tiers_used_;
 };
 
 }  // namespace facetlab::inverse

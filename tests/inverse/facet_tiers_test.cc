@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "inverse/cut_model.h"
 #include "tests/inverse/fit_fixtures.h"
 
 namespace facetlab::inverse {
@@ -17,17 +21,23 @@ TEST(FacetTiers, ChatonTiersAndTheirSlopeChange) {
   const int crown = tiers.tier_of_facet[cad.facet_index("crown_1")];
   for (int k = 2; k <= 8; ++k)
     EXPECT_EQ(tiers.tier_of_facet[cad.facet_index("crown_" + std::to_string(k))], crown);
-  std::vector<double> angles(3, 0.0);
-  angles[crown] = 0.01;
-  const std::vector<Eigen::Vector3d> normals = tier_normals(tiers, angles);
+  // The tier model (inverse/cut_model.h) turns them: its crown slope value in degrees.
+  const CutModel model = tier_model_of(cad, ReconstructOptions{});
+  std::vector<double> values = model.cad_values;
+  const auto slope =
+      std::find(model.names.begin(), model.names.end(), "crown_40.00deg.slope_dev_deg");
+  ASSERT_NE(slope, model.names.end());
+  values[slope - model.names.begin()] = 0.01 * 180.0 / M_PI;
+  const std::vector<forward::Plane<double>> planes = model.planes(values);
   for (int k = 1; k <= 8; ++k) {
     const int i = cad.facet_index("crown_" + std::to_string(k));
     const double before = std::acos(cad.facets[i].normal_in_stone.normalized().z());
-    EXPECT_NEAR(std::acos(normals[i].z()) - before, 0.01, 1e-12);
-    EXPECT_NEAR(normals[i].norm(), 1.0, 1e-15);
+    EXPECT_NEAR(std::acos(planes[i].normal.z()) - before, 0.01, 1e-12);
+    EXPECT_NEAR(planes[i].normal.norm(), 1.0, 1e-15);
+    EXPECT_EQ(planes[i].distance_mm, cad.facets[i].distance_mm);
   }
   const int pavilion = cad.facet_index("pavilion_1");
-  EXPECT_NEAR((normals[pavilion] - cad.facets[pavilion].normal_in_stone).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((planes[pavilion].normal - cad.facets[pavilion].normal_in_stone).norm(), 0.0, 1e-15);
 }
 
 // A brilliant's crown holds three tiers (star, bezel, upper girdle) within one group.
