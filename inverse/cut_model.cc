@@ -95,23 +95,29 @@ CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& opti
   model.type = "tiers";
   std::vector<int> slope_value(tiers.tiers, -1), distance_value(tiers.tiers, -1);
   std::vector<bool> named(tiers.tiers, false);
+  std::vector<std::string> stems;
   for (std::size_t i = 0; i < cad.facets.size(); ++i) {
     const int tier = tiers.tier_of_facet[i];
     if (named[tier]) continue;
     named[tier] = true;
     const Eigen::Vector3d& n = tiers.cad_normal[i];
     const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / M_PI;
-    char stem[96];
-    std::snprintf(stem, sizeof stem, "%s_%.2fdeg", cad.facets[i].group.c_str(), slope_deg);
+    char text[96];
+    std::snprintf(text, sizeof text, "%s_%.2fdeg", cad.facets[i].group.c_str(), slope_deg);
+    // Two tiers of one group and slope (one facing up, one down) get distinct names.
+    std::string stem = text;
+    for (int copy = 2; std::find(stems.begin(), stems.end(), stem) != stems.end(); ++copy)
+      stem = std::string(text) + "_" + std::to_string(copy);
+    stems.push_back(stem);
     // A flat tier has no slope to change: tilting it is the seat's tilt.
     if (std::abs(n.z()) < 1.0 - 1e-12) {
       slope_value[tier] = static_cast<int>(model.names.size());
-      model.names.push_back(std::string(stem) + ".slope_dev_deg");
+      model.names.push_back(stem + ".slope_dev_deg");
       model.prior_sigmas.push_back(options.prior.facet_normal_deg);
     }
     if (options.fit_distances) {
       distance_value[tier] = static_cast<int>(model.names.size());
-      model.names.push_back(std::string(stem) + ".distance_dev_mm");
+      model.names.push_back(stem + ".distance_dev_mm");
       model.prior_sigmas.push_back(options.prior.facet_distance_mm);
     }
   }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 
 #include "forward/cuts.h"
@@ -67,6 +68,18 @@ TEST(CutModel, FitsTheContinuousParametersOfTheFacetsThatExist) {
   EXPECT_DOUBLE_EQ(model.prior_sigmas[3], 100.0 * 0.04 / 8.0);
   options.fit_distances = false;  // --no-distances holds the lengths
   EXPECT_EQ(cut_model_of(brilliant, options).names.front(), "crown_angle_deg");
+}
+
+// The tier model names every tier once: a stone with two tiers of one group and slope, one
+// facing up and one down (a "side" group of a flat plate), gets two distinct names.
+TEST(CutModel, TierNamesAreDistinct) {
+  forward::Stone plate = forward::make_cut("flat_square", {}, glass());
+  for (forward::Facet& f : plate.facets) f.group = "side";
+  const CutModel model = tier_model_of(plate, ReconstructOptions{});
+  std::set<std::string> names(model.names.begin(), model.names.end());
+  EXPECT_EQ(names.size(), model.names.size());
+  EXPECT_EQ(model.names.size(), model.cad_values.size());
+  EXPECT_EQ(model.tier_facets.size(), plate.facets.size());
 }
 
 TEST(CutModel, RefusesStonesItCannotFit) {
