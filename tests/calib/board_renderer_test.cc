@@ -103,7 +103,9 @@ TEST(BoardRendererTest, ChessboardOnTheScreenIsFoundAtItsTrueCorners) {
   EXPECT_LT(error, 0.1);
 }
 
-TEST(BoardRendererTest, HandHeldChessboardAtTiltedPosesIsFoundAtItsTrueCorners) {
+// Release only: 92 s under the sanitizers; the board renderer and corner finder are
+// sanitized by the chessboard and ChArUco tests above.
+TEST(BoardRendererTestReleaseOnly, HandHeldChessboardAtTiltedPosesIsFoundAtItsTrueCorners) {
   const Rig rig = plane_rig();
   const BoardSpec spec = parse_board_spec("chessboard:8x5:10");
   const Vector3d camera_centre = rig.camera.rig_from_camera_translation_mm;

@@ -141,7 +141,9 @@ TEST_F(RenderCli, BadInputExitsTwoWithOneLineAndWritesNothing) {
   EXPECT_NE(facetlab(render("p", "--bits 12")).out.find("--bits"), std::string::npos);
 }
 
-TEST_F(RenderCli, WritesEightAndSixteenBitPngsAndTheTruth) {
+// Release only: 96 s under the sanitizers (two full renders); the renderer is sanitized by
+// calib's PhotoRendererTest, the command's input handling by the tests around this one.
+TEST_F(RenderCliReleaseOnly, WritesEightAndSixteenBitPngsAndTheTruth) {
   for (int bits : {8, 16}) {
     const std::string name = "photo" + std::to_string(bits);
     const CliRun run =
