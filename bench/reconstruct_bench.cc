@@ -17,6 +17,8 @@
 // - BM_TierModel_Synthetic: the tier model (--model tiers) on the same stones.
 // - BM_CutThenFacets_Synthetic: a brilliant off its CAD as a whole and facet by facet, with
 //   free facets from the CAD and with cut+facets.
+// - BM_LaserTilt_Synthetic: photos taken with the laser off the rig's direction, fitted
+//   with and without the laser's tilt among the nuisances (--prior-laser-deg).
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
 //   to 0.2 ... 0.5 deg, from one photo and from two (the stone turned 22.5 deg between
 //   them): the worst facet error, over all facets and over those the fit says the photos
@@ -45,6 +47,7 @@
 #include "forward/error.h"
 #include "forward/stone_file.h"
 #include "inverse/correspondence.h"
+#include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
 #include "inverse/reconstruct.h"
 #include "inverse/stone_comparison.h"
@@ -453,6 +456,58 @@ void BM_CutThenFacets_Synthetic(benchmark::State& state) {
 BENCHMARK(BM_CutThenFacets_Synthetic)
     ->ArgsProduct({{0, 1}, {10, 20}, {1, 2, 3}})
     ->ArgNames({"cut_first", "facet_centideg", "seed"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// A photo taken with the laser tilted by tilt_centideg/100 deg (about an axis across the
+// beam at azimuth 50 deg x seed), the rig still saying it is along -z: the chaton of
+// BM_ChatonFit_Synthetic with free facets, and the brilliant true to its off-CAD cut with
+// the cut model (BM_CutModel_Synthetic's stones), fitted with the laser as the rig says
+// (laser_fitted 0) and with its tilt fitted under a 1 deg prior (1). tilt_error_deg: the
+// largest |fitted - true| over the two tilt angles; tilt_z: that over the tilt's sigma.
+void BM_LaserTilt_Synthetic(benchmark::State& state) {
+  const bool brilliant = state.range(0) == 1;
+  const double tilt_deg = 0.01 * static_cast<double>(state.range(1));
+  const bool laser_fitted = state.range(2) == 1;
+  const unsigned seed = static_cast<unsigned>(state.range(3));
+  const forward::Stone cad =
+      brilliant ? inverse::testing::brilliant_8mm() : inverse::testing::chaton_8mm();
+  const forward::Stone truth =
+      brilliant ? forward::make_cut("round_brilliant", inverse::testing::brilliant_off_cad_cut(),
+                                    cad.material)
+                : inverse::testing::perturbed(cad, 0.5, 0.02, 10 + seed);
+  const calib::Rig rig = inverse::testing::lab_rig();
+  const forward::StonePose pose =
+      inverse::testing::tilted_pose(rig, 0.4, 70.0 * seed, Eigen::Vector3d(0.04, -0.03, 0.0));
+  const double azimuth_rad = 50.0 * seed * M_PI / 180.0;
+  const std::array<double, 2> tilt = {tilt_deg * M_PI / 180.0 * std::cos(azimuth_rad),
+                                      tilt_deg * M_PI / 180.0 * std::sin(azimuth_rad)};
+  auto photo = inverse::testing::synthetic_photo(
+      truth, pose, inverse::rig_with_laser_tilt(rig, tilt), 0.1, 0.3, 0.3, seed);
+  photo.observation.rig = rig;
+  ReconstructOptions options;
+  if (brilliant) options.model = inverse::StoneModel::kCut;
+  if (laser_fitted) options.prior.laser_tilt_deg = 1.0;
+  ReconstructResult fit;
+  for (auto _ : state) fit = inverse::reconstruct(cad, {photo.observation}, options);
+  set_fit_counters(state, fit,
+                   inverse::compare_in_rig(fit.fitted, fit.fitted_pose[0], truth, pose));
+  double tilt_error_deg = 0.0, tilt_z = 0.0;
+  const char* axes[2] = {"x", "y"};
+  for (const inverse::FittedParameter& p : fit.parameters)
+    for (int k = 0; k < 2; ++k)
+      if (p.name == std::string("photo_1.laser_tilt_") + axes[k] + "_deg") {
+        const double error_deg = std::abs(p.value - tilt[k] * 180.0 / M_PI);
+        tilt_error_deg = std::max(tilt_error_deg, error_deg);
+        tilt_z = std::max(tilt_z, error_deg / p.sigma);
+      }
+  state.counters["tilt_error_deg"] = tilt_error_deg;
+  state.counters["tilt_z"] = tilt_z;
+  state.counters["fit_s"] = fit.time_s;
+}
+BENCHMARK(BM_LaserTilt_Synthetic)
+    ->ArgsProduct({{0, 1}, {0, 30}, {0, 1}, {1, 2, 3}})
+    ->ArgNames({"brilliant", "tilt_centideg", "laser_fitted", "seed"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 

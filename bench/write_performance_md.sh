@@ -20,9 +20,10 @@ tmp=$(mktemp)
         # Its sweeps run one fit per row (Iterations(1)); docs/reconstruction.md reads them.
         echo "inverse::reconstruct (issue 6): the demo photo (detection + fit), synthetic"
         echo "detections, the speed/accuracy trade on the demo photo's detections, the basin (8"
-        echo "seeds per row), the round brilliant; then the demo fit facet by facet and the"
-        echo "detector's centroid errors. docs/reconstruction.md explains the numbers. This section"
-        echo "alone: \`build/bin/reconstruct_bench\` (about 1.5 minutes)."
+        echo "seeds per row), the round brilliant (one and two photos), the cut model and"
+        echo "cut+facets, a tilted laser with and without its tilt fitted; then the demo fit facet"
+        echo "by facet and the detector's centroid errors. docs/reconstruction.md explains the"
+        echo "numbers. This section alone: \`build/bin/reconstruct_bench\` (about 20 minutes)."
         echo
         ;;
     esac

@@ -41,11 +41,12 @@ std::vector<PlaneJacobian> plane_jacobians(const CutModel& model,
   return jacobians;
 }
 
-// The joint covariance of the cut values and every photo's seat rotation and offset, in
-// that order; held values get their prior variance.
+// The joint covariance of the cut values, every photo's seat rotation and offset, and,
+// when fitted, every photo's laser tilt, in that order; held values get their prior
+// variance.
 bool joint_covariance(ceres::Problem* problem, const std::vector<double*>& value_blocks,
                       const Blocks& blocks, const CutModel& model, const std::set<int>& held,
-                      Eigen::MatrixXd* joint) {
+                      bool laser_free, Eigen::MatrixXd* joint) {
   ceres::Covariance::Options options;
   options.algorithm_type = ceres::DENSE_SVD;
   options.null_space_rank = -1;
@@ -58,12 +59,14 @@ bool joint_covariance(ceres::Problem* problem, const std::vector<double*>& value
     all.push_back(blocks.seat_rotations[p]);
     all.push_back(blocks.seat_offsets[p]);
   }
+  if (laser_free) all.insert(all.end(), blocks.laser_tilts.begin(), blocks.laser_tilts.end());
   if (!covariance.Compute(all, problem)) return false;
-  const int free_values = static_cast<int>(all.size() - 2 * blocks.seat_rotations.size());
-  const int size = free_values + 6 * static_cast<int>(blocks.seat_rotations.size());
+  const int photos = static_cast<int>(blocks.seat_rotations.size());
+  const int free_values = static_cast<int>(all.size()) - (laser_free ? 3 : 2) * photos;
+  const int size = free_values + (laser_free ? 8 : 6) * photos;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> free(size, size);
   if (!covariance.GetCovarianceMatrix(all, free.data())) return false;
-  // Scatter into the full order: every value (held ones too), then the seats.
+  // Scatter into the full order: every value (held ones too), then the seats and lasers.
   const int k = static_cast<int>(value_blocks.size());
   std::vector<int> slot;
   for (int v = 0; v < k; ++v)
@@ -77,7 +80,7 @@ bool joint_covariance(ceres::Problem* problem, const std::vector<double*>& value
 }
 
 FitCovariance propagate_to_facets(const CutModel& model, const std::vector<double>& values,
-                                  const Eigen::MatrixXd& joint, int photos) {
+                                  const Eigen::MatrixXd& joint, int photos, bool laser_free) {
   const int k = static_cast<int>(values.size());
   const Eigen::MatrixXd c_values = joint.topLeftCorner(k, k);
   FitCovariance out;
@@ -91,6 +94,9 @@ FitCovariance propagate_to_facets(const CutModel& model, const std::vector<doubl
   for (int p = 0; p < photos; ++p) {
     out.seat_rotation.push_back(joint.block<3, 3>(k + 6 * p, k + 6 * p));
     out.seat_offset.push_back(joint.block<3, 3>(k + 6 * p + 3, k + 6 * p + 3));
+    const int tilt = k + 6 * photos + 2 * p;
+    out.laser_tilt.push_back(laser_free ? Eigen::Matrix2d(joint.block<2, 2>(tilt, tilt))
+                                        : Eigen::Matrix2d::Zero());
   }
   return out;
 }
@@ -124,13 +130,11 @@ SolveOutcome solve_cut(const ProblemSetup& setup, const CutModel& model,
     problem.AddResidualBlock(BlockPrior<1>::Create({model.cad_values[v]}, model.prior_sigmas[v]),
                              nullptr, value_blocks.back());
   }
-  add_seat_priors(setup, blocks, &problem);
+  add_photo_priors(setup, blocks, &problem);
   for (const MatchedTrace& m : matched) {
     const TracePositionCost position = position_cost(setup, m);
     const CutPositionCost cost(position, &model);
-    std::vector<double*> parameter_blocks = value_blocks;
-    parameter_blocks.push_back(blocks.seat_rotations[m.photo]);
-    parameter_blocks.push_back(blocks.seat_offsets[m.photo]);
+    const std::vector<double*> parameter_blocks = tied_model_blocks(value_blocks, blocks, m.photo);
     double residual[2];
     if (!cost(parameter_blocks.data(), residual)) continue;  // path no longer allowed
     problem.AddResidualBlock(CutPositionCost::Create(cost), trace_loss(setup, position.sigma_px()),
@@ -142,11 +146,12 @@ SolveOutcome solve_cut(const ProblemSetup& setup, const CutModel& model,
   if (covariance) {
     *covariance = CutCovariance{};
     Eigen::MatrixXd joint;
-    if (joint_covariance(&problem, value_blocks, blocks, model, held, &joint)) {
+    const bool laser_free = setup.options->prior.laser_tilt_fitted();
+    if (joint_covariance(&problem, value_blocks, blocks, model, held, laser_free, &joint)) {
       covariance->valid = true;
       covariance->values = joint.topLeftCorner(cut_values->size(), cut_values->size());
-      covariance->facets = propagate_to_facets(model, *cut_values, joint,
-                                               static_cast<int>(blocks.seat_rotations.size()));
+      covariance->facets = propagate_to_facets(
+          model, *cut_values, joint, static_cast<int>(blocks.seat_rotations.size()), laser_free);
     }
   }
   return outcome;

@@ -5,7 +5,7 @@
 // TracePositionCost's (inverse/trace_cost.h): the central ray along the fixed path, the
 // screen, the camera, the frozen correction moved to first order by the distance slopes,
 // here the distances the cut values give. Blocks: one per cut value (1), in the model's
-// order; then the photo's seat rotation (3) and offset (3).
+// order; then the photo's seat rotation (3), offset (3) and laser tilt (2).
 
 #include <ceres/dynamic_autodiff_cost_function.h>
 
@@ -27,7 +27,7 @@ class CutPositionCost {
   bool operator()(T const* const* parameters, T* residuals) const {
     const std::size_t n = model_->names.size();
     return tied_model_residual(position_, model_->planes(parameters), parameters[n],
-                               parameters[n + 1], residuals);
+                               parameters[n + 1], parameters[n + 2], residuals);
   }
 
   static ceres::CostFunction* Create(const CutPositionCost& cost) {

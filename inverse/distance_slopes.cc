@@ -5,6 +5,7 @@
 #include <string>
 #include <utility>
 
+#include "inverse/laser_tilt.h"
 #include "inverse/trace_cost.h"
 
 namespace facetlab::inverse {
@@ -30,6 +31,7 @@ void add_distance_slopes(const forward::Stone& cad, const FitParameters& paramet
                          const PredictionOptions& options, double step_mm,
                          std::vector<PredictedBeam>* beams) {
   const SeatPose& seat = parameters.seats[photo_index];
+  const std::array<double, 2>& laser_tilt_rad = parameters.laser_tilts_rad[photo_index];
   const forward::StonePose pose = photo_pose(photo.rig, photo.turn_deg, seat);
   const Eigen::Matrix3d base_rotation = seat_base_rotation(photo.rig, photo.turn_deg);
   const double n_stone = cad.material.refractive_index.at(photo.rig.laser.wavelength_nm);
@@ -39,8 +41,8 @@ void add_distance_slopes(const forward::Stone& cad, const FitParameters& paramet
   for (std::size_t facet = 0; facet < cad.facets.size(); ++facet) {
     FitParameters moved = parameters;
     moved.distances_mm[facet] += step_mm;
-    const std::vector<PredictedBeam> moved_beams =
-        predict_traces(stone_from_parameters(cad, moved), pose, photo.rig, options);
+    const std::vector<PredictedBeam> moved_beams = predict_traces_with_laser_tilt(
+        stone_from_parameters(cad, moved), pose, photo.rig, laser_tilt_rad, options);
     const std::vector<forward::Plane<double>> moved_planes = planes_in_stone(moved);
     for (const auto& [key, moved_index] : unique_paths(moved_beams)) {
       const auto base = base_paths.find(key);
@@ -51,7 +53,8 @@ void add_distance_slopes(const forward::Stone& cad, const FitParameters& paramet
       // move; the rest of the centroid's move is the correction's.
       Eigen::Vector2d model_px;
       if (!beam_pixel(photo.rig, base_rotation, beam, n_stone, moved_planes,
-                      seat.rotation_aa.data(), seat.offset_mm.data(), &model_px))
+                      seat.rotation_aa.data(), seat.offset_mm.data(), laser_tilt_rad.data(),
+                      &model_px))
         continue;
       PredictedBeam::DistanceSlope slope;
       slope.facet = static_cast<int>(facet);

@@ -14,6 +14,7 @@ constexpr double kRadPerDeg = M_PI / 180.0;
 struct PhotoBeams {
   const PhotoObservation* photo;
   const SeatPose* seat;
+  const std::array<double, 2>* laser_tilt_rad;
   Eigen::Matrix3d base_rotation;
   double n_stone;
   std::vector<const PredictedBeam*> beams;
@@ -42,7 +43,8 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
     for (const PredictedBeam* beam : p.beams) {
       Eigen::Vector2d pixel;
       if (!beam_pixel(p.photo->rig, p.base_rotation, *beam, p.n_stone, *planes,
-                      p.seat->rotation_aa.data(), p.seat->offset_mm.data(), &pixel))
+                      p.seat->rotation_aa.data(), p.seat->offset_mm.data(),
+                      p.laser_tilt_rad->data(), &pixel))
         continue;
       int best = -1;
       double best_px = landing_px;
@@ -70,6 +72,7 @@ std::optional<FacetSearchResult> search_facet_normal(
   for (std::size_t p = 0; p < photos.size(); ++p) {
     PhotoBeams pb{&photos[p],
                   &parameters.seats[p],
+                  &parameters.laser_tilts_rad[p],
                   seat_base_rotation(photos[p].rig, photos[p].turn_deg),
                   cad.material.refractive_index.at(photos[p].rig.laser.wavelength_nm),
                   {},

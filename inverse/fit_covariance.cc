@@ -35,7 +35,8 @@ double FitCovariance::distance_sigma_mm(std::size_t facet) const {
 FitCovariance compute_fit_covariance(ceres::Problem* problem, const std::vector<double*>& normals,
                                      const std::vector<double*>& distances,
                                      const std::vector<double*>& seat_rotations,
-                                     const std::vector<double*>& seat_offsets) {
+                                     const std::vector<double*>& seat_offsets,
+                                     const std::vector<double*>& laser_tilts) {
   FitCovariance result;
   ceres::Covariance::Options options;
   options.algorithm_type = ceres::DENSE_SVD;
@@ -55,6 +56,7 @@ FitCovariance compute_fit_covariance(ceres::Problem* problem, const std::vector<
     pairs.emplace_back(seat_rotations[p], seat_rotations[p]);
     pairs.emplace_back(seat_offsets[p], seat_offsets[p]);
   }
+  for (const double* tilt : laser_tilts) pairs.emplace_back(tilt, tilt);
   if (!covariance.Compute(pairs, problem)) return result;
   result.valid = true;
   for (std::size_t i = 0; i < normals.size(); ++i) {
@@ -71,6 +73,8 @@ FitCovariance compute_fit_covariance(ceres::Problem* problem, const std::vector<
         block_of<3, 3>(covariance, seat_rotations[p], seat_rotations[p]));
     result.seat_offset.push_back(block_of<3, 3>(covariance, seat_offsets[p], seat_offsets[p]));
   }
+  for (const double* tilt : laser_tilts)
+    result.laser_tilt.push_back(block_of<2, 2>(covariance, tilt, tilt));
   return result;
 }
 

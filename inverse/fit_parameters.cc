@@ -15,6 +15,7 @@ FitParameters initial_parameters(const forward::Stone& cad, int photos) {
     p.distances_mm.push_back(facet.distance_mm);
   }
   p.seats.assign(photos, SeatPose{});
+  p.laser_tilts_rad.assign(photos, {0.0, 0.0});
   return p;
 }
 

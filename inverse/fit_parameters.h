@@ -4,7 +4,8 @@
 // ceres::SphereManifold) and distance, in the stone frame; and per photo the stone's seat
 // pose, a small rotation (angle-axis, rad) and offset (mm) in the rig frame about the
 // nominal stone centre, applied after the rig's nominal pose and the photo's turn:
-//   x_in_rig = R(seat_aa) (R_nominal R_z(turn) x_in_stone) + t_nominal + seat_offset.
+//   x_in_rig = R(seat_aa) (R_nominal R_z(turn) x_in_stone) + t_nominal + seat_offset;
+// and per photo the laser's tilt (inverse/laser_tilt.h).
 // The storage is plain arrays, so Ceres parameter blocks point straight into it.
 
 #include <array>
@@ -27,6 +28,9 @@ struct FitParameters {
   std::vector<std::array<double, 3>> normals_in_stone;  // unit
   std::vector<double> distances_mm;
   std::vector<SeatPose> seats;  // one per photo
+  // Per photo, rad, about laser_tilt_axes; fitted only with a laser prior
+  // (PriorSigmas::laser_tilt_deg > 0), else held at zero.
+  std::vector<std::array<double, 2>> laser_tilts_rad;
 };
 
 // The facets whose normal or distance the photos do not determine: held at their prior.
@@ -36,7 +40,7 @@ struct HeldFacets {
   std::size_t size() const { return normals.size() + distances.size(); }
 };
 
-// CAD values and zero seat perturbations.
+// CAD values, zero seat perturbations and zero laser tilts.
 FitParameters initial_parameters(const forward::Stone& cad, int photos);
 
 // Every facet's plane (unit normal, distance) in the stone frame, indexed by facet.

@@ -23,7 +23,7 @@ void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem*
         BlockPrior<1>::Create({setup.prior->distances_mm[i]}, s.facet_distance_mm), nullptr,
         blocks.distances[i]);
   }
-  add_seat_priors(setup, blocks, problem);
+  add_photo_priors(setup, blocks, problem);
 }
 
 // The trace's flux against the prediction's, once the beams carry distance slopes (the
@@ -63,13 +63,21 @@ void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTra
 
 }  // namespace
 
-void add_seat_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
+void add_photo_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
   const PriorSigmas& s = setup.options->prior;
   for (std::size_t p = 0; p < blocks.seat_rotations.size(); ++p) {
     problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_tilt_deg / kDegPerRad),
                               nullptr, blocks.seat_rotations[p]);
     problem->AddResidualBlock(BlockPrior<3>::Create({0, 0, 0}, s.seat_offset_mm), nullptr,
                               blocks.seat_offsets[p]);
+    if (s.laser_tilt_fitted()) {
+      problem->AddResidualBlock(BlockPrior<2>::Create({0, 0}, s.laser_tilt_deg / kDegPerRad),
+                                nullptr, blocks.laser_tilts[p]);
+    } else {
+      // Added here so that it exists even for a photo no trace of which is matched.
+      problem->AddParameterBlock(blocks.laser_tilts[p], 2);
+      problem->SetParameterBlockConstant(blocks.laser_tilts[p]);
+    }
   }
 }
 
@@ -115,6 +123,7 @@ Blocks blocks_of(FitParameters* p) {
     b.seat_rotations.push_back(s.rotation_aa.data());
     b.seat_offsets.push_back(s.offset_mm.data());
   }
+  for (auto& tilt : p->laser_tilts_rad) b.laser_tilts.push_back(tilt.data());
   return b;
 }
 
@@ -127,8 +136,18 @@ std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks
   }
   parameter_blocks.push_back(blocks.seat_rotations[photo]);
   parameter_blocks.push_back(blocks.seat_offsets[photo]);
+  parameter_blocks.push_back(blocks.laser_tilts[photo]);
   for (int facet : cost.extra_distance_facets())
     parameter_blocks.push_back(blocks.distances[facet]);
+  return parameter_blocks;
+}
+
+std::vector<double*> tied_model_blocks(const std::vector<double*>& value_blocks,
+                                       const Blocks& blocks, int photo) {
+  std::vector<double*> parameter_blocks = value_blocks;
+  parameter_blocks.push_back(blocks.seat_rotations[photo]);
+  parameter_blocks.push_back(blocks.seat_offsets[photo]);
+  parameter_blocks.push_back(blocks.laser_tilts[photo]);
   return parameter_blocks;
 }
 
@@ -147,8 +166,9 @@ SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& m
 
   const SolveOutcome outcome = run_solver(*setup.options, &problem);
   if (covariance)
-    *covariance = compute_fit_covariance(&problem, blocks.normals, blocks.distances,
-                                         blocks.seat_rotations, blocks.seat_offsets);
+    *covariance =
+        compute_fit_covariance(&problem, blocks.normals, blocks.distances, blocks.seat_rotations,
+                               blocks.seat_offsets, blocks.laser_tilts);
   return outcome;
 }
 

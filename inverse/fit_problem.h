@@ -29,7 +29,7 @@ struct MatchedTrace {
 
 // Every block of the fit, owned by FitParameters.
 struct Blocks {
-  std::vector<double*> normals, distances, seat_rotations, seat_offsets;
+  std::vector<double*> normals, distances, seat_rotations, seat_offsets, laser_tilts;
 };
 
 Blocks blocks_of(FitParameters* parameters);
@@ -37,6 +37,11 @@ Blocks blocks_of(FitParameters* parameters);
 // The blocks of one trace's position residual, in TracePositionCost's order.
 std::vector<double*> position_blocks(const TracePositionCost& cost, const Blocks& blocks,
                                      int photo);
+
+// The blocks of a tied model's residual (inverse/trace_cost.h, tied_model_cost_function):
+// the model's value blocks, then the photo's nuisance blocks.
+std::vector<double*> tied_model_blocks(const std::vector<double*>& value_blocks,
+                                       const Blocks& blocks, int photo);
 
 struct CutModel;
 
@@ -58,8 +63,9 @@ struct ProblemSetup {
   std::vector<double> log10_flux_scales;  // per photo, for the flux residuals
 };
 
-// The seats' CAD prior: no rotation or offset on the seat, with the tolerances as sigmas.
-void add_seat_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem);
+// The photos' nuisance priors: no rotation or offset on the seat, with the tolerances as
+// sigmas; no laser tilt, with its tolerance, or the tilt held at zero without one.
+void add_photo_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem);
 
 // The position residual of a matched trace, with its detection's sigma (floored).
 TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m);

@@ -146,6 +146,18 @@ std::vector<FittedParameter> fitted_parameters(const FitReportInput& in) {
       out.push_back(make_parameter(prefix + "offset_" + axes[k] + "_mm", offset[k], sigma_mm,
                                    prior.seat_offset_mm, sigma_mm < ratio * prior.seat_offset_mm));
     }
+    if (!prior.laser_tilt_fitted()) continue;
+    // The tilt is the rig's, not the stone's: no gauge touches it.
+    const std::string laser = "photo_" + std::to_string(p + 1) + ".laser_tilt_";
+    for (int k = 0; k < 2; ++k) {
+      const double sigma_rad = in.covariance->valid
+                                   ? std::sqrt(std::max(0.0, in.covariance->laser_tilt[p](k, k)))
+                                   : INFINITY;
+      out.push_back(make_parameter(laser + axes[k] + "_deg",
+                                   in.raw->laser_tilts_rad[p][k] * kDegPerRad,
+                                   sigma_rad * kDegPerRad, prior.laser_tilt_deg,
+                                   sigma_rad * kDegPerRad < ratio * prior.laser_tilt_deg));
+    }
   }
   return out;
 }

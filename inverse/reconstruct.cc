@@ -20,6 +20,7 @@
 #include "inverse/fit_results.h"
 #include "inverse/flux_agreement.h"
 #include "inverse/gauge.h"
+#include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
 
@@ -62,6 +63,8 @@ void validate_inputs(const forward::Stone& cad, const std::vector<PhotoObservati
   for (double sigma : {p.facet_normal_deg, p.facet_distance_mm, p.seat_tilt_deg, p.seat_offset_mm})
     if (!(sigma > 0) || !std::isfinite(sigma))
       throw InputError("reconstruct: prior sigmas must be finite and > 0");
+  if (!(p.laser_tilt_deg >= 0) || !std::isfinite(p.laser_tilt_deg))
+    throw InputError("reconstruct: the laser tilt's prior sigma must be finite and >= 0 (0: off)");
   if (options.gate_schedule_px.empty() || options.max_rounds < 1)
     throw InputError("reconstruct: need a gate schedule and at least one round");
 }
@@ -95,7 +98,8 @@ std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
   for (std::size_t p = 0; p < photos.size(); ++p) {
     const PhotoObservation& photo = photos[p];
     const forward::StonePose pose = photo_pose(photo.rig, photo.turn_deg, parameters.seats[p]);
-    predicted.push_back(predict_traces(stone, pose, photo.rig, prediction_options(options)));
+    predicted.push_back(predict_traces_with_laser_tilt(
+        stone, pose, photo.rig, parameters.laser_tilts_rad[p], prediction_options(options)));
   }
   return predicted;
 }
@@ -268,6 +272,10 @@ double largest_step(const FitParameters& a, const FitParameters& b) {
                                 kDegPerRad / 0.01);
       step = std::max(step, std::abs(a.seats[p].offset_mm[k] - b.seats[p].offset_mm[k]) / 1e-3);
     }
+  for (std::size_t p = 0; p < a.laser_tilts_rad.size(); ++p)
+    for (int k = 0; k < 2; ++k)
+      step = std::max(
+          step, std::abs(a.laser_tilts_rad[p][k] - b.laser_tilts_rad[p][k]) * kDegPerRad / 0.01);
   return step;
 }
 

@@ -40,6 +40,10 @@ struct PriorSigmas {
   double facet_distance_mm = 0.05;
   double seat_tilt_deg = 1.0;   // the stone's rotation on its seat, per photo
   double seat_offset_mm = 0.1;  // its displacement on the seat, per photo
+  // The laser's tilt, per photo, each of two axes across the beam (inverse/laser_tilt.h);
+  // 0: the laser is taken as the rig says and not fitted.
+  double laser_tilt_deg = 0.0;
+  bool laser_tilt_fitted() const { return laser_tilt_deg > 0.0; }
 };
 
 // How the stone is parameterised (inverse/cut_model.h).

@@ -552,6 +552,8 @@ std::string reconstruct_report_html(const ReconstructResult& result,
   return out + "</body>\n</html>\n";
 }
 
+namespace {
+
 // With the cut model, its fitted values on one line: what a user of the cut model reads
 // first ("cut: crown_angle_deg 40.30031 +- 0.00091, table_pct 50.0000 +- 0.6250 (held)").
 std::string cut_values_line(const ReconstructResult& result) {
@@ -564,6 +566,25 @@ std::string cut_values_line(const ReconstructResult& result) {
   return line.empty() ? line : line + "\n";
 }
 
+// With the laser's tilt fitted, every photo's on one line
+// ("laser tilt (deg): photo_1 x 0.2558 +- 0.0143, y -0.1756 +- 0.0131").
+std::string laser_tilts_line(const ReconstructResult& result) {
+  const std::string marker = ".laser_tilt_";
+  std::string line;
+  for (const FittedParameter& p : result.parameters) {
+    const std::size_t at = p.name.find(marker);
+    if (at == std::string::npos) continue;
+    const std::string axis = p.name.substr(at + marker.size(), 1);
+    line += line.empty() ? "laser tilt (deg): " : ", ";
+    if (axis == "x") line += plain(p.name.substr(0, at)) + " ";
+    line +=
+        plain(axis) + " " + ascii_with_sigma(p.value, p.sigma, 4) + (p.determined ? "" : " (held)");
+  }
+  return line.empty() ? line : line + "\n";
+}
+
+}  // namespace
+
 std::string format_fit_summary(const ReconstructResult& result) {
   int determined = 0;
   for (const FittedParameter& parameter : result.parameters) determined += parameter.determined;
@@ -575,6 +596,7 @@ std::string format_fit_summary(const ReconstructResult& result) {
          " solver iterations, " + fixed(result.time_s, 2) + " s; " + std::to_string(determined) +
          " of " + std::to_string(result.parameters.size()) + " parameters determined\n";
   out += cut_values_line(result);
+  out += laser_tilts_line(result);
   const FacetDeviation* normal =
       largest(result.deviations, [](const FacetDeviation& d) { return d.normal_deg; });
   const FacetDeviation* distance =

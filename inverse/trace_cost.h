@@ -7,8 +7,9 @@
 // Snell's law, screen and camera maps the forward model uses.
 //
 // Parameter blocks, in order: for each distinct facet of the path (first appearance) its
-// normal (3) and distance (1); then the photo's seat rotation (3) and offset (3); then the
-// distance (1) of each facet of the beam's distance slopes that is not on the path.
+// normal (3) and distance (1); then the photo's seat rotation (3) and offset (3) and laser
+// tilt (2, inverse/laser_tilt.h); then the distance (1) of each facet of the beam's distance
+// slopes that is not on the path.
 //
 // The correction (energy centroid - central ray) is frozen, except for its first-order
 // change with facet distances when the beam carries distance slopes: a beam clipped by
@@ -26,18 +27,20 @@
 
 #include "calib/rig.h"
 #include "inverse/beam_path.h"
+#include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
 
 namespace facetlab::inverse {
 
 // The pixel where the beam's central ray lands, plus the beam's correction (its energy
 // centroid's offset), for the facets of its path given as planes in the stone frame
-// (indexed by facet; only the path's entries are read) and the photo's seat pose.
+// (indexed by facet; only the path's entries are read), the photo's seat pose and its
+// laser tilt (the beam's start is on the nominal laser).
 template <typename T>
 bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
                 const PredictedBeam& beam, double n_stone,
                 const std::vector<forward::Plane<T>>& planes_in_stone, const T* seat_aa,
-                const T* seat_offset, Eigen::Matrix<T, 2, 1>* pixel) {
+                const T* seat_offset, const T* laser_tilt_rad, Eigen::Matrix<T, 2, 1>* pixel) {
   const Vec3<T> translation_mm = rig.stone_pose.rig_from_stone_translation_mm.cast<T>() +
                                  Vec3<T>(seat_offset[0], seat_offset[1], seat_offset[2]);
   std::vector<forward::Plane<T>> planes(planes_in_stone.size());
@@ -47,7 +50,7 @@ bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
     seated.distance_mm = planes_in_stone[facet].distance_mm;
     planes[facet] = plane_in_rig(seated, seat_aa, translation_mm);
   }
-  Ray<T> ray{beam.start_in_rig.cast<T>(), beam.start_direction_in_rig.cast<T>()};
+  Ray<T> ray = tilted_start(rig.laser, beam, laser_tilt_rad);
   if (!follow_path(planes, beam.path, beam.events, T(n_stone), &ray)) return false;
   Vec3<T> on_screen;
   if (!calib::screen_point_from_ray<T>(rig.screen, ray.origin_in_rig, ray.direction_in_rig,
@@ -80,7 +83,7 @@ class TracePositionCost {
       if (on_path != facets_.end()) {
         slope_block_.push_back(2 * static_cast<int>(on_path - facets_.begin()) + 1);
       } else {
-        slope_block_.push_back(2 * static_cast<int>(facets_.size()) + 2 +
+        slope_block_.push_back(2 * static_cast<int>(facets_.size()) + 3 +
                                static_cast<int>(extra_facets_.size()));
         extra_facets_.push_back(slope.facet);
       }
@@ -90,7 +93,7 @@ class TracePositionCost {
   // The distinct facets of the path, in parameter-block order.
   const std::vector<int>& facets() const { return facets_; }
   // The facets whose distance moves the correction without being on the path, in
-  // parameter-block order after the seat's blocks.
+  // parameter-block order after the seat's and the laser's blocks.
   const std::vector<int>& extra_distance_facets() const { return extra_facets_; }
   const calib::Rig& rig() const { return *rig_; }
   const Eigen::Matrix3d& base_rotation() const { return base_rotation_; }
@@ -111,7 +114,7 @@ class TracePositionCost {
     }
     Eigen::Matrix<T, 2, 1> pixel;
     if (!beam_pixel(*rig_, base_rotation_, beam_, n_stone_, planes, parameters[2 * facets_.size()],
-                    parameters[2 * facets_.size() + 1], &pixel))
+                    parameters[2 * facets_.size() + 1], parameters[2 * facets_.size() + 2], &pixel))
       return false;
     for (std::size_t k = 0; k < slope_block_.size(); ++k) {
       const PredictedBeam::DistanceSlope& slope = beam_.distance_slopes[k];
@@ -135,6 +138,7 @@ class TracePositionCost {
     }
     function->AddParameterBlock(3);
     function->AddParameterBlock(3);
+    function->AddParameterBlock(2);
     for (std::size_t k = 0; k < cost.extra_facets_.size(); ++k) function->AddParameterBlock(1);
     function->SetNumResiduals(2);
     return function;
@@ -159,11 +163,11 @@ class TracePositionCost {
 template <typename T>
 bool tied_model_residual(const TracePositionCost& position,
                          const std::vector<forward::Plane<T>>& planes, const T* seat_aa,
-                         const T* seat_offset, T* residuals) {
+                         const T* seat_offset, const T* laser_tilt_rad, T* residuals) {
   const PredictedBeam& beam = position.beam();
   Eigen::Matrix<T, 2, 1> pixel;
   if (!beam_pixel(position.rig(), position.base_rotation(), beam, position.n_stone(), planes,
-                  seat_aa, seat_offset, &pixel))
+                  seat_aa, seat_offset, laser_tilt_rad, &pixel))
     return false;
   for (const PredictedBeam::DistanceSlope& slope : beam.distance_slopes) {
     const T moved_mm = planes[slope.facet].distance_mm - slope.distance_mm;
@@ -176,13 +180,14 @@ bool tied_model_residual(const TracePositionCost& position,
 }
 
 // The Ceres cost of a tied model's functor (owned): `values` blocks of one value, then the
-// photo's seat rotation (3) and offset (3).
+// photo's seat rotation (3), offset (3) and laser tilt (2).
 template <typename Cost>
 ceres::CostFunction* tied_model_cost_function(Cost* functor, std::size_t values) {
   auto* function = new ceres::DynamicAutoDiffCostFunction<Cost, 4>(functor);
   for (std::size_t k = 0; k < values; ++k) function->AddParameterBlock(1);
   function->AddParameterBlock(3);
   function->AddParameterBlock(3);
+  function->AddParameterBlock(2);
   function->SetNumResiduals(2);
   return function;
 }

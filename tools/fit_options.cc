@@ -9,11 +9,12 @@
 namespace facetlab::cli {
 
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
-  const std::map<std::string, inverse::StoneModel> models = {
-      {"facets", inverse::StoneModel::kFacets},
-      {"cut", inverse::StoneModel::kCut},
-      {"cut+facets", inverse::StoneModel::kCutThenFacets},
-      {"tiers", inverse::StoneModel::kTiers}};
+  // The names are stone_model_name's, the ones the fit's JSON writes.
+  std::map<std::string, inverse::StoneModel> models;
+  for (inverse::StoneModel model :
+       {inverse::StoneModel::kFacets, inverse::StoneModel::kCut,
+        inverse::StoneModel::kCutThenFacets, inverse::StoneModel::kTiers})
+    models[inverse::stone_model_name(model)] = model;
   command
       ->add_option("--model", o->model,
                    "Parameterisation: facets (every facet's normal and distance free), cut "
@@ -47,6 +48,12 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
   command
       ->add_option("--prior-offset-mm", o->prior.seat_offset_mm,
                    "Tolerance of the stone's position on its seat (one sigma, mm)")
+      ->capture_default_str();
+  command
+      ->add_option("--prior-laser-deg", o->prior.laser_tilt_deg,
+                   "Also fit the laser's direction, per photo, with this tolerance of its tilt "
+                   "(one sigma, deg, each of two axes across the beam; 0: the rig's laser as "
+                   "it is)")
       ->capture_default_str();
   command->add_flag("!--no-distances", o->fit_distances,
                     "Hold facet distances at the CAD (fit normals and the seat only)");
@@ -97,6 +104,8 @@ void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSett
   positive(o.gate_schedule_px.back(), "--final-gate-px");
   positive(d.gamma, "--gamma");
   positive(d.min_snr, "--min-snr");
+  if (!(o.prior.laser_tilt_deg >= 0) || !std::isfinite(o.prior.laser_tilt_deg))
+    throw InputError("--prior-laser-deg: must be a finite number >= 0");
   if (!(o.flux_sigma_decades >= 0) || !std::isfinite(o.flux_sigma_decades))
     throw InputError("--flux-sigma-decades: must be a finite number >= 0");
   if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");

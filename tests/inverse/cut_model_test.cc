@@ -120,10 +120,10 @@ TEST(CutModel, CostIsTheFacetCostOnTheCutsPlanes) {
     const TracePositionCost facet_cost(&rig, seat_base_rotation(rig, 0.0), beams[b],
                                        Eigen::Vector2d::Zero(), 1.0, n_stone);
     const CutPositionCost cut_cost(facet_cost, &model);
-    std::vector<double*> cut_blocks;
-    for (double& v : values) cut_blocks.push_back(&v);
-    cut_blocks.push_back(parameters.seats[0].rotation_aa.data());
-    cut_blocks.push_back(parameters.seats[0].offset_mm.data());
+    std::vector<double*> value_blocks;
+    for (double& v : values) value_blocks.push_back(&v);
+    const std::vector<double*> cut_blocks =
+        tied_model_blocks(value_blocks, blocks_of(&parameters), 0);
     double cut_px[2], facet_px[2];
     ASSERT_TRUE(cut_cost(cut_blocks.data(), cut_px));
     const std::vector<double*> facet_blocks =

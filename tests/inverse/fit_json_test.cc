@@ -244,6 +244,7 @@ TEST(FitJson, OptionsRecordTheSettingsTheFitRanWith) {
   ReconstructOptions options;
   options.prior.facet_normal_deg = 0.25;
   options.prior.seat_offset_mm = 0.125;
+  options.prior.laser_tilt_deg = 0.375;
   options.gate_schedule_px = {30.0, 6.0};
   options.fit_distances = false;
   options.trace_limits.max_depth = 5;
@@ -253,6 +254,7 @@ TEST(FitJson, OptionsRecordTheSettingsTheFitRanWith) {
   const json document = json::parse(written.dump());
   EXPECT_EQ(document.at("prior").at("facet_normal_deg").get<double>(), 0.25);
   EXPECT_EQ(document.at("prior").at("seat_offset_mm").get<double>(), 0.125);
+  EXPECT_EQ(document.at("prior").at("laser_tilt_deg").get<double>(), 0.375);
   EXPECT_EQ(document.at("gate_schedule_px"), json::array({30.0, 6.0}));
   EXPECT_FALSE(document.at("fit_distances").get<bool>());
   EXPECT_EQ(document.at("trace_limits").at("max_depth").get<int>(), 5);

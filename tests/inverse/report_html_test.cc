@@ -380,6 +380,20 @@ TEST(FitSummary, ListsTheCutValuesOfTheCutModel) {
       << summary;
 }
 
+TEST(FitSummary, ListsTheFittedLaserTiltsOfEveryPhoto) {
+  ReconstructResult result = two_photo_result();
+  result.parameters.push_back({"photo_1.laser_tilt_x_deg", 0.25581, 0.01432, 1.0, true});
+  result.parameters.push_back({"photo_1.laser_tilt_y_deg", -0.17558, 0.01311, 1.0, true});
+  result.parameters.push_back({"photo_2.laser_tilt_x_deg", 0.0, 0.9, 1.0, false});
+  result.parameters.push_back({"photo_2.laser_tilt_y_deg", 0.0, 0.9, 1.0, false});
+  const std::string summary = format_fit_summary(result);
+  EXPECT_EQ(count_of(summary, "\n"), 5u);
+  EXPECT_NE(summary.find("\nlaser tilt (deg): photo_1 x 0.2558 +- 0.0143, y -0.1756 +- 0.0131, "
+                         "photo_2 x 0.0000 +- 0.9000 (held), y 0.0000 +- 0.9000 (held)\n"),
+            std::string::npos)
+      << summary;
+}
+
 TEST(FitSummary, EmptyAndNonFiniteResultsStayReadable) {
   EXPECT_NE(format_fit_summary(ReconstructResult{}).find("no facet deviations\n"),
             std::string::npos);

@@ -64,6 +64,8 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   EXPECT_LT(d.worst_distance_mm, 0.05);  // 2.5 times the largest sigma (crown, ~20 um)
   const std::string html = read_text_file(dir + "/report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
+  // The laser is taken as the rig says unless asked for (--prior-laser-deg).
+  EXPECT_EQ(text.find("laser_tilt_x_deg\""), std::string::npos);
 
   // compare prints the same worst normal.
   const test::CliRun compare =
@@ -73,6 +75,35 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   char worst[64];
   std::snprintf(worst, sizeof worst, "worst normal %.4f deg", d.worst_normal_deg);
   EXPECT_NE(compare.out.find(worst), std::string::npos) << compare.out;
+}
+
+// The demo photo was rendered with the laser exactly where the rig puts it: with the laser's
+// direction fitted too, its tilt comes out zero within its own sigma (3.5 sigma: two
+// angles exceed it by chance with p < 0.1 %), and the facets still meet issue 6's target.
+TEST(ReconstructCliReleaseOnly, LaserTiltOfTheDemoPhotoIsZeroWithinItsSigma) {
+  const std::string dir = temp_dir("reconstruct_laser");
+  const test::CliRun run = test::facetlab(
+      "reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + " --stone " + kDemo +
+      "chaton_8mm_cad.json --out " + dir + "/fitted.json --prior-laser-deg 1 --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.out;
+  EXPECT_NE(run.out.find("\nlaser tilt (deg): photo_1 x "), std::string::npos) << run.out;
+  const nlohmann::json fitted =
+      parse_json_text(read_text_file(dir + "/fitted.json"), "fitted.json");
+  EXPECT_EQ(fitted.at("fit").at("options").at("prior").at("laser_tilt_deg").get<double>(), 1.0);
+  int tilts = 0;
+  for (const nlohmann::json& p : fitted.at("fit").at("parameters")) {
+    const std::string name = p.at("name").get<std::string>();
+    if (name.find(".laser_tilt_") == std::string::npos) continue;
+    ++tilts;
+    EXPECT_TRUE(p.at("determined").get<bool>()) << name;
+    EXPECT_LT(std::abs(p.at("value").get<double>()), 3.5 * p.at("sigma").get<double>()) << name;
+  }
+  EXPECT_EQ(tilts, 2);
+  const inverse::StoneDifference d =
+      inverse::compare_in_rig(forward::read_stone_file(dir + "/fitted.json"), pose_from_fit(fitted),
+                              forward::read_stone_file(kDemo + "chaton_8mm_truth.json"),
+                              calib::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose);
+  EXPECT_LT(d.worst_normal_deg, 0.02);
 }
 
 TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
@@ -98,6 +129,11 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
                        " --flux-sigma-decades -0.1");
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("--flux-sigma-decades"), std::string::npos) << run.out;
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
+                       " --prior-laser-deg -0.5");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("--prior-laser-deg: must be a finite number >= 0"), std::string::npos)
+      << run.out;
   // Detections that match nothing: a detections JSON with one far-off trace.
   write_file_atomically(dir + "/far.json",
                         R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"
