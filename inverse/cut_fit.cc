@@ -173,7 +173,7 @@ std::vector<FittedParameter> cut_value_parameters(const CutModel& model,
   std::vector<FittedParameter> out;
   for (std::size_t v = 0; v < model.names.size(); ++v) {
     FittedParameter p;
-    p.name = (model.type == "tiers" ? "tier." : "cut.") + model.names[v];
+    p.name = model.report_prefix() + model.names[v];
     p.value = values[v];
     p.sigma = covariance.sigma(v);
     p.prior_sigma = model.prior_sigmas[v];

@@ -92,6 +92,7 @@ CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& optio
 CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& options) {
   const FacetTiers tiers = facet_tiers(cad);
   CutModel model;
+  model.kind = CutModel::Kind::kTiers;
   model.type = "tiers";
   std::vector<int> slope_value(tiers.tiers, -1), distance_value(tiers.tiers, -1);
   std::vector<bool> named(tiers.tiers, false);

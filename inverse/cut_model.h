@@ -38,6 +38,9 @@
 namespace facetlab::inverse {
 
 struct CutModel {
+  // The cut's parameters (cut_model_of) or facets tied in tiers (tier_model_of).
+  enum class Kind { kCut, kTiers };
+  Kind kind = Kind::kCut;
   std::string type;                              // "chaton", "round_brilliant" or "tiers"
   std::vector<std::string> names;                // the fitted parameters, catalogue names
   std::vector<double> cad_values;                // in the units their names say
@@ -52,8 +55,12 @@ struct CutModel {
 
   // The stone's cut parameters with the fitted values in place of the CAD's.
   std::map<std::string, double> parameters_with(const std::vector<double>& values) const;
+  // Whether the fitted values are the stone's cut parameters (a tier's are deviations).
+  bool values_are_cut_parameters() const { return kind == Kind::kCut; }
+  // How the fit's report names the values: "cut.crown_angle_deg", "tier.crown_40.00deg...".
+  const char* report_prefix() const { return kind == Kind::kCut ? "cut." : "tier."; }
 
-  // For type "tiers": per facet its tier's slope and distance value (index into names;
+  // For Kind::kTiers: per facet its tier's slope and distance value (index into names;
   // -1: none, a flat tier's slope), CAD normal, slope direction and CAD distance.
   struct TierFacet {
     int slope_value = -1, distance_value = -1;
@@ -88,7 +95,7 @@ std::vector<forward::Plane<T>> CutModel::planes(const T* const* values) const {
   constexpr double kRadPerDeg = M_PI / 180.0;
   auto deg = [&](const char* name) { return value(values, name) * kRadPerDeg; };
   auto pct = [&](const char* name) { return value(values, name) * 0.01; };
-  if (type == "tiers") {
+  if (kind == Kind::kTiers) {
     using std::cos;
     using std::sin;
     std::vector<forward::Plane<T>> planes(tier_facets.size());

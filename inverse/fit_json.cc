@@ -39,7 +39,8 @@ json deviation_json(const FacetDeviation& deviation) {
           {"normal_deg", number_or_null(deviation.normal_deg)},
           {"normal_sigma_deg", number_or_null(deviation.normal_sigma_deg)},
           {"distance_mm", number_or_null(deviation.distance_mm)},
-          {"distance_sigma_mm", number_or_null(deviation.distance_sigma_mm)}};
+          {"distance_sigma_mm", number_or_null(deviation.distance_sigma_mm)},
+          {"matched_traces", deviation.matched_traces}};
 }
 
 // Rows of R, as a scene's stone_pose writes them (x_in_rig = R x_in_stone + t).

@@ -642,7 +642,8 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   if (cut) {
     // A cut (or the CAD's tiers) is in its own frame (girdle plane z = 0, axis z): no gauge
     // to choose.
-    if (cut->type != "tiers") fitted_stone.cut->parameters = cut->parameters_with(state.cut_values);
+    if (cut->values_are_cut_parameters())
+      fitted_stone.cut->parameters = cut->parameters_with(state.cut_values);
     result.fitted = fitted_stone;
     result.parameters =
         cut_value_parameters(*cut, state.cut_values, cut_covariance, held_cut_values);
@@ -657,6 +658,9 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   const std::vector<FittedParameter> facet_and_seat = fitted_parameters(report);
   result.parameters.insert(result.parameters.end(), facet_and_seat.begin(), facet_and_seat.end());
   result.deviations = facet_deviations(report);
+  for (const MatchedTrace& m : final_round.matched)
+    for (int facet : std::set<int>(m.beam.path.begin(), m.beam.path.end()))
+      ++result.deviations[facet].matched_traces;
   result.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   char line[160];

@@ -137,7 +137,8 @@ struct ReconstructOptions {
 
 // One fitted scalar, in the units its name says.
 struct FittedParameter {
-  std::string name;    // e.g. "crown_1.polar_deg", "crown_1.distance_mm", "photo_1.tilt_x_deg"
+  // e.g. "crown_1.slope_dev_deg", "crown_1.distance_mm", "photo_1.seat_rotation_x_deg"
+  std::string name;
   double value = 0.0;  // deviation from CAD / nominal (angles, offsets) or value (distances)
   double sigma = 0.0;  // posterior standard deviation
   double prior_sigma = 0.0;
@@ -151,7 +152,14 @@ struct FacetDeviation {
   double normal_sigma_deg = 0.0;
   double distance_mm = 0.0;  // fitted - CAD
   double distance_sigma_mm = 0.0;
+  // The final round's matched traces whose path meets the facet. Fewer than kFewTraces
+  // leave no redundancy: one wrong match moves the facet with nothing to contradict it,
+  // while the covariance still gives it a small sigma (a brilliant's upper girdle facets,
+  // docs/reconstruction.md).
+  int matched_traces = 0;
 };
+
+constexpr int kFewTraces = 3;
 
 // A trace of the final round, for the report.
 struct TraceResidual {

@@ -440,12 +440,19 @@ std::string deviations_html(const ReconstructResult& result) {
   if (result.deviations.empty()) return out + "<p>No facet deviations.</p>\n</section>\n";
   out +=
       "<p>Cells beyond 3\u03c3 are highlighted. The normal deviation is the angle between the "
-      "fitted and the CAD normal.</p>\n<table id=\"deviations\">\n<thead><tr><th>facet</th>"
-      "<th>normal (deg)</th><th>distance (mm)</th></tr></thead>\n<tbody>\n";
+      "fitted and the CAD normal. Traces: the matched traces whose path meets the facet; "
+      "fewer than " +
+      std::to_string(kFewTraces) +
+      " (highlighted) cannot show a wrong match, and the facet's \u03c3 then trusts it.</p>\n"
+      "<table id=\"deviations\">\n<thead><tr><th>facet</th><th>normal (deg)</th>"
+      "<th>distance (mm)</th><th>traces</th></tr></thead>\n<tbody>\n";
   for (const FacetDeviation& d : result.deviations) {
+    const bool few = d.matched_traces < kFewTraces;
     out += "<tr><td>" + escaped(d.name) + "</td>" +
            deviation_cell(d.normal_deg, d.normal_sigma_deg, 4) +
-           deviation_cell(d.distance_mm, d.distance_sigma_mm, 4) + "</tr>\n";
+           deviation_cell(d.distance_mm, d.distance_sigma_mm, 4) + "<td" +
+           (few ? " class=\"few-traces\"" : "") + ">" + std::to_string(d.matched_traces) +
+           "</td></tr>\n";
   }
   return out + "</tbody>\n</table>\n</section>\n";
 }
@@ -486,6 +493,7 @@ th, td { padding: 0.2em 0.8em; border-bottom: 1px solid #eee; text-align: left; 
 td { font-family: monospace; }
 .summary th { font-weight: normal; color: #555; }
 td.beyond-3-sigma { background: #ffd9d9; font-weight: bold; }
+td.few-traces { background: #fff1c2; font-weight: bold; }
 tr.held td { color: #888; font-style: italic; }
 figure { margin: 1em 0; }
 svg.overlay { width: 100%; max-width: 50em; height: auto; border: 1px solid #ccc; }
@@ -583,6 +591,24 @@ std::string laser_tilts_line(const ReconstructResult& result) {
   return line.empty() ? line : line + "\n";
 }
 
+// The facets resting on fewer than kFewTraces matched traces, the first eight by name
+// ("few traces (< 3, a wrong match would go unseen): upper_girdle_2 0, star_5 2").
+std::string few_traces_line(const ReconstructResult& result) {
+  constexpr int kListed = 8;
+  std::string line;
+  int few = 0;
+  for (const FacetDeviation& d : result.deviations) {
+    if (d.matched_traces >= kFewTraces) continue;
+    if (++few > kListed) continue;
+    line += (line.empty() ? "few traces (< " + std::to_string(kFewTraces) +
+                                ", a wrong match would go unseen): "
+                          : ", ") +
+            plain(d.name) + " " + std::to_string(d.matched_traces);
+  }
+  if (few > kListed) line += " and " + std::to_string(few - kListed) + " more";
+  return line.empty() ? line : line + "\n";
+}
+
 }  // namespace
 
 std::string format_fit_summary(const ReconstructResult& result) {
@@ -597,6 +623,7 @@ std::string format_fit_summary(const ReconstructResult& result) {
          " of " + std::to_string(result.parameters.size()) + " parameters determined\n";
   out += cut_values_line(result);
   out += laser_tilts_line(result);
+  out += few_traces_line(result);
   const FacetDeviation* normal =
       largest(result.deviations, [](const FacetDeviation& d) { return d.normal_deg; });
   const FacetDeviation* distance =

@@ -27,7 +27,8 @@ double overlay_residual_magnification(double rms_px, double image_size_px);
 //               in the image), with the RMS circle; (<svg class="histogram">) the residual
 //               magnitudes;
 //   deviations  (<table id="deviations">): per facet, normal and distance deviation from
-//               CAD +- sigma; a cell beyond 3 sigma has class "beyond-3-sigma";
+//               CAD +- sigma; a cell beyond 3 sigma has class "beyond-3-sigma"; the
+//               facet's matched traces, class "few-traces" below kFewTraces;
 //   parameters  (<table id="parameters">): value +- sigma, prior sigma, determined or held;
 //   log         (<ol id="log">): one line per round.
 // All text (title, facet and parameter names, log lines) is escaped; bytes that are not

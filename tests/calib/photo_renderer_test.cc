@@ -428,8 +428,9 @@ TEST(PhotoRendererTest, SameSeedSameBytesOtherSeedOtherNoise) {
   EXPECT_GT(cv::countNonZero(a.image != c.image), 1000000);
 }
 
-// Speed is measured in bench/render_bench.cc, not here.
-TEST(PhotoRendererTest, RoundBrilliantAddsUp) {
+// Speed is measured in bench/render_bench.cc, not here. Release only: 69 s under the
+// sanitizers, whose pass the chaton's renderer tests cover on the same code.
+TEST(PhotoRendererTestReleaseOnly, RoundBrilliantAddsUp) {
   const Rig rig = plane_rig();
   const forward::Stone stone =
       forward::make_cut("round_brilliant", {}, *forward::named_material("crown_glass"));

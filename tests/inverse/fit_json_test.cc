@@ -64,7 +64,8 @@ ReconstructResult hand_made_result() {
                         1.7976931348623157e308, 0.05, false},
                        {"photo_1.tilt_x_deg", -0.0, std::numeric_limits<double>::quiet_NaN(),
                         std::numeric_limits<double>::infinity(), false}};
-  result.deviations = {{"crown_1", 0.3, 0.0021, 0.02, 0.004}, {"table", 0.0, 0.001, -1e-17, 1e-3}};
+  result.deviations = {{"crown_1", 0.3, 0.0021, 0.02, 0.004, 17},
+                       {"table", 0.0, 0.001, -1e-17, 1e-3, 0}};
   forward::StonePose turned;
   turned.rig_from_stone_rotation =
       Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -201,6 +202,8 @@ TEST(FitJson, NumbersReadBackBitForBit) {
   EXPECT_TRUE(same_bits(deviations[0].at("distance_mm").get<double>(), 0.02));
   EXPECT_TRUE(same_bits(deviations[0].at("distance_sigma_mm").get<double>(), 0.004));
   EXPECT_TRUE(same_bits(deviations[1].at("distance_mm").get<double>(), -1e-17));
+  EXPECT_EQ(deviations[0].at("matched_traces").get<int>(), 17);
+  EXPECT_EQ(deviations[1].at("matched_traces").get<int>(), 0);
 
   // Poses: rows of R, x_in_rig = R x_in_stone + t, as a scene's stone_pose. R about z by
   // 30 deg has R[0][1] = -sin 30 deg = -1/2 and R[1][0] = +1/2.

@@ -49,6 +49,14 @@ TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
     ASSERT_NE(deviation, fit.deviations.end());
     EXPECT_LT(std::abs(f.distance_mm), 3.5 * deviation->distance_sigma_mm) << f.name;
   }
+  // Each facet's trace count, counted again from the residuals' paths (names).
+  for (const FacetDeviation& d : fit.deviations) {
+    int traces = 0;
+    for (const TraceResidual& r : fit.residuals)
+      traces += (" " + r.path + " ").find(" " + d.name + " ") != std::string::npos;
+    EXPECT_EQ(d.matched_traces, traces) << d.name;
+    EXPECT_GE(d.matched_traces, kFewTraces) << d.name;  // a chaton's facets are all well seen
+  }
 }
 
 // A parameter the photo does not determine well enough is held at the CAD and keeps the

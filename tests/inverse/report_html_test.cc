@@ -126,10 +126,11 @@ ReconstructResult two_photo_result() {
                       {0, {1500, 700}, {1500.25, 700.0}, "crown_2", "R"},
                       {1, {40, 1400}, {40.0, 1400.125}, "crown_3", "R"}};
   // Beyond 3 sigma: crown_1's normal (10 sigma), <script>'s normal (59 sigma) and table's
-  // distance (5 sigma); the other three cells are within.
-  result.deviations = {{"crown_1", 0.1, 0.01, 0.001, 0.001},
-                       {"<script>alert(1)</script>", 0.0123456, 0.00021, -0.002, 0.001},
-                       {"table", 0.002, 0.004, 0.05, 0.01}};
+  // distance (5 sigma); the other three cells are within. Every facet on enough traces
+  // (table exactly kFewTraces).
+  result.deviations = {{"crown_1", 0.1, 0.01, 0.001, 0.001, 12},
+                       {"<script>alert(1)</script>", 0.0123456, 0.00021, -0.002, 0.001, 5},
+                       {"table", 0.002, 0.004, 0.05, 0.01, kFewTraces}};
   result.parameters = {{"crown_1.polar_deg", 0.1, 0.0123, 1.0, true},
                        {"crown_1.distance_mm", 2.1, 0.049, 0.05, false},
                        {"a\"b&c", 0.0, 0.5, 1.0, true}};
@@ -293,6 +294,14 @@ TEST(ReportHtml, FlagsDeviationsBeyondThreeSigmaAndHeldParameters) {
   EXPECT_NE(html.find("<td>0.0020 \u00b1 0.0040</td>"), std::string::npos);  // table normal
   EXPECT_EQ(count_of(html, "<tr class=\"held\">"), 1u);
   EXPECT_EQ(count_of(html, "held at prior</td>"), 1u);
+  EXPECT_EQ(count_of(html, "<td class=\"few-traces\">"), 0u);
+  EXPECT_NE(html.find("<td>12</td></tr>"), std::string::npos);
+  // One trace fewer and the table rests on too few to show a wrong match.
+  ReconstructResult few = two_photo_result();
+  few.deviations[2].matched_traces = kFewTraces - 1;
+  const std::string flagged = reconstruct_report_html(few, "t");
+  EXPECT_EQ(count_of(flagged, "<td class=\"few-traces\">"), 1u);
+  EXPECT_NE(flagged.find("<td class=\"few-traces\">2</td></tr>"), std::string::npos);
   EXPECT_EQ(count_of(html, ">determined</td>"), 2u);
 }
 
@@ -394,12 +403,25 @@ TEST(FitSummary, ListsTheFittedLaserTiltsOfEveryPhoto) {
       << summary;
 }
 
+// Facets on fewer than kFewTraces traces are listed, the first eight in the stone's order.
+TEST(FitSummary, ListsTheFacetsOnTooFewTracesToShowAWrongMatch) {
+  ReconstructResult result = two_photo_result();
+  result.deviations.clear();
+  for (int i = 0; i < 11; ++i)  // traces 0 1 2 3 0 1 2 3 0 1 2: nine facets on fewer than 3
+    result.deviations.push_back({"f" + std::to_string(i), 0.01, 0.01, 0.0, 0.01, i % 4});
+  const std::string summary = format_fit_summary(result);
+  EXPECT_NE(summary.find("\nfew traces (< 3, a wrong match would go unseen): f0 0, f1 1, f2 2, "
+                         "f4 0, f5 1, f6 2, f8 0, f9 1 and 1 more\n"),
+            std::string::npos)
+      << summary;
+}
+
 TEST(FitSummary, EmptyAndNonFiniteResultsStayReadable) {
   EXPECT_NE(format_fit_summary(ReconstructResult{}).find("no facet deviations\n"),
             std::string::npos);
   ReconstructResult result;
   result.rms_px = std::numeric_limits<double>::quiet_NaN();
-  result.deviations = {{"bad\nname", std::nan(""), 0.1, 0.2, 0.1}};
+  result.deviations = {{"bad\nname", std::nan(""), 0.1, 0.2, 0.1, 4}};
   const std::string summary = format_fit_summary(result);
   EXPECT_FALSE(has_non_finite_text(summary)) << summary;
   EXPECT_NE(summary.find("-> n/a px (fitted)"), std::string::npos) << summary;

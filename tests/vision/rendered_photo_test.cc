@@ -281,8 +281,9 @@ TEST(VisionRenderedPhoto, ChatonCentroidsRecallAndFalseDetections) {
 // The curve of centroid error against peak SNR on the rendered photo (isolated traces,
 // not near the hole; saturated ones in their own row), printed for docs/detection.md.
 // Every bin's RMS must stay within 3x the detector's own predicted sigma_px: the
-// polygonal shapes add no error the noise model does not explain.
-TEST(VisionRenderedPhoto, CentroidErrorVersusSnrTable) {
+// polygonal shapes add no error the noise model does not explain. Release only: 48 s under
+// the sanitizers, where ChatonCentroidsRecallAndFalseDetections runs the same detection.
+TEST(VisionRenderedPhotoReleaseOnly, CentroidErrorVersusSnrTable) {
   const Outcome& o = without_speckle();
   const auto& traces = o.detected.detections.traces;
   struct Bin {
