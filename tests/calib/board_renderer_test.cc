@@ -126,7 +126,8 @@ TEST(BoardRendererTestReleaseOnly, HandHeldChessboardAtTiltedPosesIsFoundAtItsTr
   }
 }
 
-TEST(BoardRendererTest, CharucoBoardCornersAreFoundByIdAtTheirTrueCorners) {
+// Release only: 32 s under the sanitizers, where the chessboard test runs the same renderer.
+TEST(BoardRendererTestReleaseOnly, CharucoBoardCornersAreFoundByIdAtTheirTrueCorners) {
   const Rig rig = plane_rig();
   const BoardSpec spec = parse_board_spec("charuco:7x5:16:12:DICT_5X5_100");
   const BoardPlacement placement = board_on_screen(rig, spec);

@@ -678,7 +678,9 @@ TEST(CutsEuler, ChatonAndSquareSweeps) {
   EXPECT_EQ(solids, 216);
 }
 
-TEST(CutsEuler, BrilliantSweep) {
+// Release only: 27 s under the sanitizers, where BrilliantExtremes and the CutsBrilliant
+// tests build the same brilliant's solid.
+TEST(CutsEulerReleaseOnly, BrilliantSweep) {
   const double cos_sector = std::cos(kPi / 8);
   int variant = 0;
   for (double crown : {1.0, 34.5, 89.0})

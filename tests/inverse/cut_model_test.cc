@@ -166,8 +166,9 @@ TEST(CutModel, CostIsTheFacetCostOnTheCutsPlanes) {
 // A cut value the photo does not determine well enough is held at the CAD with the CAD's
 // uncertainty. With determined_ratio 0.2 the chaton's table (sigma ~0.27 % against a
 // 0.625 % prior) and girdle diameter (~16 um against 50 um) count as not determined; the
-// angles (sigma < 0.001 deg against 1 deg) still are.
-TEST(CutModelFit, HeldCutValuesStayAtTheCadWithTheirPriorSigma) {
+// angles (sigma < 0.001 deg against 1 deg) still are. Release only: 25 s under the
+// sanitizers, where ChatonCutParametersFromOnePhoto runs the same fit.
+TEST(CutModelFitReleaseOnly, HeldCutValuesStayAtTheCadWithTheirPriorSigma) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
   const forward::Stone truth = forward::make_cut(

@@ -21,8 +21,9 @@ using testing::tilted_pose;
 // Issue 6's chaton target: facets off by up to 0.5 deg and 20 um, the stone tilted 0.5 deg
 // and 50 um off-centre on its seat, 30 % of the traces missing and 30 % spurious ones:
 // every facet normal recovered within 0.02 deg, in the rig frame (the frame the photo
-// measures; inverse/gauge.h).
-TEST(Reconstruct, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
+// measures; inverse/gauge.h). Release only: 40 s under the sanitizers, where
+// ReconstructCli.ChatonFromTheRenderedDemoPhoto runs the same fit from a photo.
+TEST(ReconstructReleaseOnly, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 11);

@@ -243,8 +243,10 @@ TEST_F(BatchReleaseOnly, TwoWorkersWriteTheSameSummaryAsOne) {
 }
 
 // A missing photo and an unreadable detections file fail their own rows, with the reason
-// (commas quoted per CSV); the good sample is still fitted; the exit code is 1.
-TEST_F(Batch, FailedSamplesGetARowAndExitCodeOne) {
+// (commas quoted per CSV); the good sample is still fitted; the exit code is 1. Release
+// only: 52 s under the sanitizers, where Batch.BadInputExitsTwoAndWritesNothing runs the
+// same rows and files.
+TEST_F(BatchReleaseOnly, FailedSamplesGetARowAndExitCodeOne) {
   write("in/photos/good.json", detections_json(41, 0.0));
   write("in/photos/bad.json", R"({"traces": [{"pixel": [1], "sigma_px": 0.1, "flux": 1,
                                               "saturated": false}]})");

@@ -334,8 +334,9 @@ TEST(VisionRenderedPhotoReleaseOnly, CentroidErrorVersusSnrTable) {
 
 // The chaton's photo has no protrusions (the renderer does not draw edge streaks yet), so
 // any reported protrusion is the detector mistaking a trace's own elongated, polygonal or
-// blurred shape, or a neighbour, for a streak.
-TEST(VisionRenderedPhoto, NoProtrusionsOnChaton) {
+// blurred shape, or a neighbour, for a streak. Release only: 47 s under the sanitizers,
+// where ChatonCentroidsRecallAndFalseDetections runs the same detection.
+TEST(VisionRenderedPhotoReleaseOnly, NoProtrusionsOnChaton) {
   const Outcome& o = without_speckle();
   for (std::size_t i = 0; i < o.detected.protrusions.size(); ++i) {
     for (const auto& p : o.detected.protrusions[i]) {
@@ -368,8 +369,9 @@ Eigen::Vector2d weighted_centroid(const cv::Mat& light, const cv::Mat& factor) {
 // pattern (the same seed) against the truth, and the detector against both. No detector
 // can know the speckle-free light; it should follow the speckled light, closer than the
 // truth. What is left (docs/detection.md: ~0.25 px) is the moment window cutting a lumpy
-// trace's grains, which the noise-limited window rule does not foresee.
-TEST(VisionRenderedPhoto, SpeckleMovesTheEnergyCentroid) {
+// trace's grains, which the noise-limited window rule does not foresee. Release only: 45 s
+// under the sanitizers; the speckle renderer is sanitized by the photo renderer's tests.
+TEST(VisionRenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
   const Scene& scene = chaton_scene();
   Scene speckled = scene;
   speckled.sensor.speckle_grain_px = 1.0;
