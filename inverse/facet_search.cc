@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "inverse/trace_cost.h"
 
@@ -61,13 +62,10 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
   return score;
 }
 
-}  // namespace
-
-std::optional<FacetSearchResult> search_facet_normal(
-    const forward::Stone& cad, const FitParameters& parameters, int facet,
-    const std::vector<PhotoObservation>& photos,
-    const std::vector<std::vector<PredictedBeam>>& beams,
-    const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
+std::vector<PhotoBeams> beams_of_facet(const forward::Stone& cad, const FitParameters& parameters,
+                                       int facet, const std::vector<PhotoObservation>& photos,
+                                       const std::vector<std::vector<PredictedBeam>>& beams,
+                                       const std::vector<std::vector<int>>& free_detections) {
   std::vector<PhotoBeams> facet_beams;
   for (std::size_t p = 0; p < photos.size(); ++p) {
     PhotoBeams pb{&photos[p],
@@ -83,7 +81,29 @@ std::optional<FacetSearchResult> search_facet_normal(
     for (int j : free_detections[p]) pb.free_px.push_back(photos[p].detected[j].pixel);
     facet_beams.push_back(std::move(pb));
   }
+  return facet_beams;
+}
 
+// How many distinct beams (of the prediction, or of the matches) meet each facet.
+std::vector<int> beams_per_facet(std::size_t facets,
+                                 const std::vector<const std::vector<int>*>& paths) {
+  std::vector<int> count(facets, 0);
+  for (const std::vector<int>* path : paths) {
+    std::set<int> met(path->begin(), path->end());
+    for (int f : met) ++count[f];
+  }
+  return count;
+}
+
+}  // namespace
+
+std::optional<FacetSearchResult> search_facet_normal(
+    const forward::Stone& cad, const FitParameters& parameters, int facet,
+    const std::vector<PhotoObservation>& photos,
+    const std::vector<std::vector<PredictedBeam>>& beams,
+    const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
+  const std::vector<PhotoBeams> facet_beams =
+      beams_of_facet(cad, parameters, facet, photos, beams, free_detections);
   std::vector<forward::Plane<double>> planes = planes_in_stone(parameters);
   const Eigen::Vector3d current = planes[facet].normal;
   // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
@@ -138,6 +158,65 @@ std::optional<FacetSearchResult> search_facet_normal(
   const Eigen::Vector3d normal = normal_at(best.u, best.v);
   return FacetSearchResult{
       {normal.x(), normal.y(), normal.z()}, best.score.explained, before.explained};
+}
+
+std::vector<std::vector<int>> free_detections_for(const std::set<int>& searched,
+                                                  const std::vector<MatchedTrace>& matched,
+                                                  const std::vector<PhotoObservation>& photos) {
+  std::vector<std::vector<bool>> taken(photos.size());
+  for (std::size_t p = 0; p < photos.size(); ++p) taken[p].assign(photos[p].detected.size(), false);
+  for (const MatchedTrace& m : matched) {
+    const bool meets_searched = std::any_of(m.beam.path.begin(), m.beam.path.end(),
+                                            [&](int f) { return searched.count(f) > 0; });
+    if (!meets_searched) taken[m.photo][m.detected] = true;
+  }
+  std::vector<std::vector<int>> free(photos.size());
+  for (std::size_t p = 0; p < photos.size(); ++p)
+    for (std::size_t j = 0; j < taken[p].size(); ++j)
+      if (!taken[p][j]) free[p].push_back(static_cast<int>(j));
+  return free;
+}
+
+std::vector<SearchedFacet> facets_to_search(std::size_t facets,
+                                            const std::vector<MatchedTrace>& matched,
+                                            const std::vector<std::vector<PredictedBeam>>& beams) {
+  // Fewer than four: a facet with two or three matched traces may have them wrong (the
+  // search moves it only if more of its beams then land, at least three within 1 px).
+  constexpr int kSeenTraces = 4;
+  // A locked facet: its matched share below half the median facet's. Facets with fewer
+  // predicted beams than kShareMinBeams have too few for a share to mean anything.
+  constexpr double kLockedShareOfMedian = 0.5;
+  constexpr int kShareMinBeams = 20;
+  std::vector<const std::vector<int>*> matched_paths, predicted_paths;
+  for (const MatchedTrace& m : matched) matched_paths.push_back(&m.beam.path);
+  for (const auto& photo : beams)
+    for (const PredictedBeam& b : photo) predicted_paths.push_back(&b.path);
+  const std::vector<int> matched_per_facet = beams_per_facet(facets, matched_paths);
+  const std::vector<int> predicted_per_facet = beams_per_facet(facets, predicted_paths);
+  std::vector<double> share(facets, 0.0), shares;
+  for (std::size_t f = 0; f < facets; ++f) {
+    share[f] = predicted_per_facet[f] > 0
+                   ? static_cast<double>(matched_per_facet[f]) / predicted_per_facet[f]
+                   : 0.0;
+    if (predicted_per_facet[f] >= kShareMinBeams) shares.push_back(share[f]);
+  }
+  double median_share = 0.0;
+  if (!shares.empty()) {
+    std::nth_element(shares.begin(), shares.begin() + shares.size() / 2, shares.end());
+    median_share = shares[shares.size() / 2];
+  }
+  std::vector<SearchedFacet> searched;
+  for (std::size_t f = 0; f < facets; ++f) {
+    const bool unseen = matched_per_facet[f] < kSeenTraces;
+    const bool locked =
+        predicted_per_facet[f] >= kShareMinBeams && share[f] < kLockedShareOfMedian * median_share;
+    if (unseen || locked) searched.push_back({static_cast<int>(f), unseen});
+  }
+  std::stable_sort(searched.begin(), searched.end(),
+                   [&](const SearchedFacet& a, const SearchedFacet& b) {
+                     return share[a.facet] < share[b.facet];
+                   });
+  return searched;
 }
 
 }  // namespace facetlab::inverse

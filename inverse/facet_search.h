@@ -2,19 +2,23 @@
 
 // A facet that fewer than four matched traces constrain (on a brilliant: an upper girdle
 // facet, seen only by a few beams reflected inside five times, whose traces move by tens of
-// pixels when it is off by half a degree and so are never matched from the CAD) is searched for
-// directly: with the other facets fitted, its beams depend on it alone, so every normal on
-// a grid around its current one is scored by how many of its beams land on a detection
-// that nothing else explains. The consensus of several traces decides, as in RANSAC; a
-// least-squares fit could not start, having nothing matched.
+// pixels when it is off by half a degree and so are never matched from the CAD), or one
+// locked onto wrong traces (far fewer of its beams matched than the typical facet's), is
+// searched for directly: with the other facets fitted, its beams depend on it alone, so
+// every normal on a grid around its current one is scored by how many of its beams land
+// on a detection that nothing else explains. The consensus of several traces decides, as
+// in RANSAC; a least-squares fit could not start, having nothing (or only wrong traces)
+// matched.
 
 #include <Eigen/Core>
 #include <array>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "forward/stone.h"
 #include "inverse/fit_parameters.h"
+#include "inverse/fit_problem.h"
 #include "inverse/prediction.h"
 #include "inverse/reconstruct.h"
 
@@ -50,5 +54,30 @@ std::optional<FacetSearchResult> search_facet_normal(
     const std::vector<PhotoObservation>& photos,
     const std::vector<std::vector<PredictedBeam>>& beams,
     const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options);
+
+struct SearchedFacet {
+  int facet = -1;
+  bool unseen = false;  // fewer than four matched traces (else: locked onto wrong ones)
+};
+
+// The facets to search, in the order to search them (fewest matched per predicted first):
+// those with fewer than kSeenTraces matched traces, and those whose beams are matched
+// far less often than the stone's typical facet, a facet locked onto wrong traces. On a
+// brilliant fitted 0.4 deg from its CAD the right facets have 24-58 % of their predicted
+// beams matched (median 39 %; with 30 % of detections missing and deep beams faint) and
+// the two locked lower girdle facets 7 and 10 %.
+// beams: per photo, the prediction at the current parameters; matched: the fit's matches.
+std::vector<SearchedFacet> facets_to_search(std::size_t facets,
+                                            const std::vector<MatchedTrace>& matched,
+                                            const std::vector<std::vector<PredictedBeam>>& beams);
+
+// Per photo, the detections no matched beam avoiding every facet of `searched` has taken:
+// those the searched facets' own beams may claim. A detection a wrong facet's beam holds
+// is free for the others searched with it: two wrong facets hold each other's traces (a
+// brilliant's lower girdle facets, docs/reconstruction.md), and a search of one that
+// counted the other's holdings as taken could never find its own.
+std::vector<std::vector<int>> free_detections_for(const std::set<int>& searched,
+                                                  const std::vector<MatchedTrace>& matched,
+                                                  const std::vector<PhotoObservation>& photos);
 
 }  // namespace facetlab::inverse

@@ -304,54 +304,65 @@ struct FitState {
   double flux_weight = 0.0;           // of the matching, per decade^2 (supported_flux_weight)
 };
 
-// Facets with fewer than four matched traces get a direct search (inverse/facet_search.h)
-// from the current fit; returns how many moved.
-// Per photo, the detections no matched beam avoiding `facet` has taken: those the facet's
-// own beams may claim.
-std::vector<std::vector<int>> free_detections_for(int facet, const RoundMatches& matches,
-                                                  const std::vector<PhotoObservation>& photos) {
-  std::vector<std::vector<bool>> taken(photos.size());
-  for (std::size_t p = 0; p < photos.size(); ++p) taken[p].assign(photos[p].detected.size(), false);
-  for (const MatchedTrace& m : matches.matched)
-    if (std::find(m.beam.path.begin(), m.beam.path.end(), facet) == m.beam.path.end())
-      taken[m.photo][m.detected] = true;
-  std::vector<std::vector<int>> free(photos.size());
-  for (std::size_t p = 0; p < photos.size(); ++p)
-    for (std::size_t j = 0; j < taken[p].size(); ++j)
-      if (!taken[p][j]) free[p].push_back(static_cast<int>(j));
-  return free;
+// The facet normals not held that no matched trace meets. The covariance gives them a
+// sigma from the fit's own matches, which the final re-simulation and match no longer
+// reproduce (a brilliant's upper girdle facets, 0.2-0.3 deg off: docs/reconstruction.md);
+// nothing confirms them, so they are held at the prior too.
+std::set<int> unconfirmed_normals(const std::vector<MatchedTrace>& final_matches,
+                                  const HeldFacets& held, const forward::Stone& cad) {
+  std::vector<bool> met(cad.facets.size(), false);
+  for (const MatchedTrace& m : final_matches)
+    for (int f : m.beam.path) met[f] = true;
+  std::set<int> unconfirmed;
+  for (std::size_t f = 0; f < met.size(); ++f)
+    if (!met[f] && held.normals.count(static_cast<int>(f)) == 0)
+      unconfirmed.insert(static_cast<int>(f));
+  return unconfirmed;
 }
 
-int search_unseen_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
-                         const RoundMatches& matches, const ReconstructOptions& options,
-                         FitState* state, const std::function<void(const std::string&)>& progress) {
-  // Fewer than four: a facet with two or three matched traces may have them wrong (the
-  // search moves it only if more of its beams then land, at least three within 1 px).
-  constexpr int kSeenTraces = 4;
-  std::vector<int> traces_of_facet(cad.facets.size(), 0);
-  for (const MatchedTrace& m : matches.matched) {
-    std::set<int> facets(m.beam.path.begin(), m.beam.path.end());
-    for (int f : facets) ++traces_of_facet[f];
-  }
+// The matches whose path meets none of `facets`.
+std::vector<MatchedTrace> avoiding(const std::vector<MatchedTrace>& matches,
+                                   const std::set<int>& facets) {
+  std::vector<MatchedTrace> kept;
+  for (const MatchedTrace& m : matches)
+    if (std::none_of(m.beam.path.begin(), m.beam.path.end(),
+                     [&](int f) { return facets.count(f) > 0; }))
+      kept.push_back(m);
+  return kept;
+}
+
+// Facets no trace constrains, or locked onto wrong ones, get a direct search
+// (inverse/facet_search.h) from the current fit; returns how many moved.
+// only_unlanded: move only the facets fewer than min_explained of whose beams land where
+// they are (after the distance round, where moving a facet costs one more).
+int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
+                  const RoundMatches& matches, const ReconstructOptions& options, FitState* state,
+                  const std::function<void(const std::string&)>& progress, bool only_unlanded) {
+  std::vector<std::vector<PredictedBeam>> beams =  // at the current parameters
+      simulate(cad, state->parameters, photos, options);
+  const std::vector<SearchedFacet> searched =
+      facets_to_search(cad.facets.size(), matches.matched, beams);
+  std::set<int> searched_set;
+  for (const SearchedFacet& s : searched) searched_set.insert(s.facet);
+  const std::vector<std::vector<int>> free =
+      free_detections_for(searched_set, matches.matched, photos);
   int moved = 0;
-  std::vector<std::vector<PredictedBeam>> beams;  // at the current parameters
-  for (std::size_t f = 0; f < cad.facets.size(); ++f) {
-    if (traces_of_facet[f] >= kSeenTraces) continue;
-    const int facet = static_cast<int>(f);
+  for (const SearchedFacet& s : searched) {
     if (beams.empty()) beams = simulate(cad, state->parameters, photos, options);
+    const FacetSearchOptions search_options;
     const std::optional<FacetSearchResult> found =
-        search_facet_normal(cad, state->parameters, facet, photos, beams,
-                            free_detections_for(facet, matches, photos), FacetSearchOptions{});
+        search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, search_options);
     if (!found) continue;
-    state->parameters.normals_in_stone[f] = found->normal_in_stone;
+    if (only_unlanded && found->explained_before >= search_options.min_explained) continue;
+    state->parameters.normals_in_stone[s.facet] = found->normal_in_stone;
     beams.clear();  // the moved facet changes the other facets' beams
     ++moved;
-    char line[200];
+    char line[240];
     std::snprintf(line, sizeof line,
-                  "facet %s (%d matched traces): searched, its beams now land on %d free "
-                  "detections (%d before)",
-                  cad.facets[f].name.c_str(), traces_of_facet[f], found->explained,
-                  found->explained_before);
+                  "facet %s (%s): searched, its beams now land on %d free detections (%d before)",
+                  cad.facets[s.facet].name.c_str(),
+                  s.unseen ? "too few matched traces" : "locked onto wrong traces",
+                  found->explained, found->explained_before);
     progress(line);
   }
   return moved;
@@ -533,7 +544,12 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   const PassContext context{&setup, &cad, &photos, &options, &result, progress};
   int distance_rounds = 0;
   int matching_rounds_left = options.max_rounds;
-  bool searched = false;  // for facets no trace constrains (inverse/facet_search.h)
+  // The facet search (inverse/facet_search.h) runs once the matches first settle, and
+  // once more after the distance round: the sliver beams' centroids have then followed the
+  // distances, and a small facet's few beams land within the search's 1 px (an upper
+  // girdle facet of a brilliant, docs/reconstruction.md). A cut's facets move together:
+  // nothing to search alone.
+  bool search_settled = !cut, search_with_distances = !cut;
   for (int round = 0;; ++round) {
     const RoundPlan plan = round_plan(options, round);
     std::vector<std::vector<PredictedBeam>> simulated =
@@ -559,11 +575,21 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
                          largest_step(before, state.parameters) < 0.1;
     previous = matches.matched;
     if (setup.distances_free) {
-      if (settled || ++distance_rounds >= kDistanceRounds) break;
+      if (settled || ++distance_rounds >= kDistanceRounds) {
+        if (search_with_distances) {
+          search_with_distances = false;
+          if (search_facets(cad, photos, matches, options, &state, progress, true) > 0) {
+            previous.clear();
+            distance_rounds = 0;  // one more distance round, to match and fit what moved
+            continue;
+          }
+        }
+        break;
+      }
     } else if (settled || --matching_rounds_left <= 0) {
-      if (!searched && !cut) {  // a cut's facets move together: nothing to search alone
-        searched = true;
-        if (search_unseen_facets(cad, photos, matches, options, &state, progress) > 0) {
+      if (search_settled) {
+        search_settled = false;
+        if (search_facets(cad, photos, matches, options, &state, progress, false) > 0) {
           previous.clear();
           matching_rounds_left = 2;  // match the found facets' traces and fit them
           continue;
@@ -608,9 +634,22 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   }
 
   // The final state: re-simulated, matched with the last gate, reported.
-  const RoundMatches final_round =
-      match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px, false,
-                  state.flux_weight, flux_scales);
+  RoundMatches final_round = match_beams(simulate(cad, parameters, photos, options), photos,
+                                         final_gate_px, false, state.flux_weight, flux_scales);
+  if (!cut) {
+    const std::set<int> unconfirmed = unconfirmed_normals(final_round.matched, setup.held, cad);
+    if (!unconfirmed.empty()) {
+      setup.held.normals.insert(unconfirmed.begin(), unconfirmed.end());
+      reset_held_to_prior(setup.held, prior, &parameters);
+      const SolveOutcome outcome =
+          solve(setup, avoiding(matches.matched, unconfirmed), &parameters, &covariance);
+      result.solver_iterations += outcome.iterations;
+      progress("held " + std::to_string(unconfirmed.size()) +
+               " facet normals no trace of the final match meets at their CAD value");
+      final_round = match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px,
+                                false, state.flux_weight, flux_scales);
+    }
+  }
   forward::Stone fitted_stone = stone_from_parameters(cad, parameters);
   for (const MatchedTrace& m : final_round.matched) {
     TraceResidual r;

@@ -591,7 +591,8 @@ std::string laser_tilts_line(const ReconstructResult& result) {
   return line.empty() ? line : line + "\n";
 }
 
-// The facets resting on fewer than kFewTraces matched traces, the first eight by name
+// The facets resting on fewer than kFewTraces matched traces, the first eight in the
+// stone's facet order
 // ("few traces (< 3, a wrong match would go unseen): upper_girdle_2 0, star_5 2").
 std::string few_traces_line(const ReconstructResult& result) {
   constexpr int kListed = 8;

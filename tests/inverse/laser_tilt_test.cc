@@ -98,8 +98,11 @@ TEST(LaserTilt, TheFitsTiltIsTheTracersTiltedLaser) {
       if (other.path == beam.path && other.events == beam.events)
         largest_move_px = std::max(largest_move_px, (other.pixel - beam.pixel).norm());
   }
-  // The tilt is not lost on the way: 0.36 deg of laser moves the traces by tens of pixels.
-  EXPECT_GT(largest_move_px, 10.0);
+  // The tilt is not lost on the way. The table's reflection turns with the laser, by
+  // 0.36 deg: 120 mm x tan(0.36 deg) = 0.75 mm on lab_plane's screen, which its camera,
+  // 175 mm away with f = 1100 px, sees at >= 4.7 px per mm (the screen is seen 37 deg
+  // obliquely): >= 3.5 px. Refracted beams turn by more.
+  EXPECT_GT(largest_move_px, 3.5);
 }
 
 // Ceres' derivative of a trace's pixel with respect to the tilt, at zero tilt and away from

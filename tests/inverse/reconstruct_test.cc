@@ -134,26 +134,6 @@ TEST(ReconstructReleaseOnly, TwoPhotosOfATurnedStoneFittedJointly) {
   }
 }
 
-// The worst rig-frame normal error over the facets the fit says the photo determines.
-double worst_determined_normal_error_deg(const ReconstructResult& fit, const forward::Stone& truth,
-                                         const forward::StonePose& true_pose) {
-  double worst = 0;
-  for (std::size_t i = 0; i < truth.facets.size(); ++i) {
-    const std::string& name = truth.facets[i].name;
-    bool held = false;
-    for (const FittedParameter& p : fit.parameters)
-      held |= !p.determined &&
-              (p.name == name + ".slope_dev_deg" || p.name == name + ".azimuth_dev_deg");
-    if (held) continue;
-    const Eigen::Vector3d fitted =
-        fit.fitted_pose[0].rig_from_stone_rotation * fit.fitted.facets[i].normal_in_stone;
-    const Eigen::Vector3d real =
-        true_pose.rig_from_stone_rotation * truth.facets[i].normal_in_stone;
-    worst = std::max(worst, testing::angle_deg(fitted, real));
-  }
-  return worst;
-}
-
 // A round brilliant whose facets are exactly the CAD's, on its nominal seat: the fit must
 // stay there. It did not (0.17-0.52 deg) while every round refitted the distances (which
 // trace positions barely fix, so they wandered by tens of um and opened and closed sliver
@@ -169,19 +149,31 @@ TEST(ReconstructReleaseOnly, BrilliantStartedAtTheTruthStaysThere) {
   EXPECT_LT(testing::worst_rig_normal_error_deg(fit, cad, rig.stone_pose), 0.02);
 }
 
-// A brilliant whose facets are off by up to 0.2 deg and 20 um, tilted 0.5 deg and 58 um
-// off-centre on its seat: issue 6's 0.05 deg on every facet the photo determines. The
-// basin beyond this (and how often a larger perturbation still converges) is measured by
-// BM_Brilliant_* in bench/reconstruct_bench.cc (docs/reconstruction.md).
-TEST(ReconstructReleaseOnly, BrilliantFacetsOffByTwoTenthsOfADegree) {
+// A brilliant whose facets are off by up to 0.4 deg and 20 um, tilted 0.5 deg and 58 um
+// off-centre on its seat (BM_Brilliant_Synthetic's 0.4 deg, seed 2): issue 6's 0.05 deg on
+// every facet. The first round locks lower girdle facets 4 and 11 onto each other's traces
+// (0.61 and 0.71 deg off, 7 and 8 matched of ~88 predicted beams); the search of the
+// locked facets against each other's detections frees them, and the search after the
+// distance round finds upper girdle facets 7 and 11 (0 of their beams landing before).
+// Before both: 0.71 deg. The basin (how often a larger perturbation still converges) is
+// measured by BM_Brilliant_* in bench/reconstruct_bench.cc (docs/reconstruction.md).
+TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
-  const forward::Stone truth = perturbed(cad, 0.2, 0.02, 11);
-  const forward::StonePose pose = tilted_pose(rig, 0.5, 40.0, Eigen::Vector3d(0.05, -0.03, 0.0));
+  const forward::Stone truth = perturbed(cad, 0.4, 0.02, 12);
+  const forward::StonePose pose = tilted_pose(rig, 0.5, 80.0, Eigen::Vector3d(0.05, -0.03, 0.0));
   const testing::SyntheticPhoto photo =
-      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 1);
+      testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 2);
   const ReconstructResult fit = reconstruct(cad, {photo.observation}, ReconstructOptions{});
-  EXPECT_LT(worst_determined_normal_error_deg(fit, truth, pose), 0.05);
+  EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.05);
+  // A normal the fit calls determined is met by a trace of the final match: one that no
+  // trace confirms is held at the CAD instead.
+  for (const FacetDeviation& d : fit.deviations) {
+    bool held = false;
+    for (const FittedParameter& p : fit.parameters)
+      held |= !p.determined && p.name == d.name + ".slope_dev_deg";
+    EXPECT_TRUE(held || d.matched_traces > 0) << d.name;
+  }
 }
 
 TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {

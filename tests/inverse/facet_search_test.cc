@@ -1,0 +1,153 @@
+#include "inverse/facet_search.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tests/inverse/fit_fixtures.h"
+
+namespace facetlab::inverse {
+namespace {
+
+PredictedBeam beam_on(std::vector<int> path) {
+  PredictedBeam beam;
+  beam.path = std::move(path);
+  return beam;
+}
+
+// Facet f with `predicted` beams (path {f}), `matched` of them matched.
+void add_facet(int facet, int predicted, int matched, std::vector<PredictedBeam>* beams,
+               std::vector<MatchedTrace>* matches) {
+  for (int k = 0; k < predicted; ++k) {
+    beams->push_back(beam_on({facet}));
+    if (k < matched) matches->push_back({0, beams->back(), static_cast<int>(matches->size())});
+  }
+}
+
+// The shares of predicted beams matched: 0.40 for four facets (the median), 0.10 for a
+// locked one (below half the median, 0.20), exactly 0.20 for one on the boundary (not
+// locked); a facet with 2 matched of 10 predicted is unseen (fewer than four matched),
+// one with 5 of 10 is neither (too few predicted beams for its share to count, and four or
+// more matched). Searched in the order of their shares, the smallest first.
+TEST(FacetSearch, SearchesUnseenFacetsAndThoseLockedOntoWrongTraces) {
+  std::vector<PredictedBeam> beams;
+  std::vector<MatchedTrace> matches;
+  for (int f = 0; f < 4; ++f) add_facet(f, 40, 16, &beams, &matches);
+  add_facet(4, 40, 4, &beams, &matches);  // locked: 0.10
+  add_facet(5, 40, 8, &beams, &matches);  // 0.20: not below half the median
+  add_facet(6, 10, 2, &beams, &matches);  // unseen: 2 matched, share 0.20
+  add_facet(7, 10, 5, &beams, &matches);  // 5 matched: seen; 10 beams: no share
+  add_facet(8, 0, 0, &beams, &matches);   // no beam at all: unseen, share 0
+  const std::vector<SearchedFacet> searched = facets_to_search(9, matches, {beams});
+  ASSERT_EQ(searched.size(), 3u);
+  EXPECT_EQ(searched[0].facet, 8);
+  EXPECT_TRUE(searched[0].unseen);
+  EXPECT_EQ(searched[1].facet, 4);
+  EXPECT_FALSE(searched[1].unseen);
+  EXPECT_EQ(searched[2].facet, 6);
+  EXPECT_TRUE(searched[2].unseen);
+}
+
+// A beam meeting a facet twice is one of its beams, not two: facet 0's 40 beams, each
+// reflected twice off it, with 16 matched, share 0.40 as facet 1's (40 and 16 once).
+TEST(FacetSearch, ABeamMeetingAFacetTwiceCountsOnce) {
+  std::vector<PredictedBeam> beams;
+  std::vector<MatchedTrace> matches;
+  for (int k = 0; k < 40; ++k) {
+    beams.push_back(beam_on({0, 2, 0}));
+    if (k < 16) matches.push_back({0, beams.back(), k});
+  }
+  add_facet(1, 40, 16, &beams, &matches);
+  add_facet(3, 40, 4, &beams, &matches);  // locked: 0.10 against a median of 0.40
+  const std::vector<SearchedFacet> searched = facets_to_search(4, matches, {beams});
+  ASSERT_EQ(searched.size(), 1u);
+  EXPECT_EQ(searched[0].facet, 3);
+}
+
+// Detection 0 is held by a beam through searched facet 1, 1 by a beam avoiding both
+// searched facets, 2 by one through searched facet 4; 3 by nothing: 0, 2 and 3 are free.
+TEST(FacetSearch, DetectionsHeldByAnySearchedFacetAreFree) {
+  PhotoObservation photo;
+  photo.detected.resize(4);
+  const std::vector<MatchedTrace> matches = {
+      {0, beam_on({0, 1}), 0}, {0, beam_on({2}), 1}, {0, beam_on({3, 4}), 2}};
+  const std::vector<std::vector<int>> free = free_detections_for({1, 4}, matches, {photo});
+  ASSERT_EQ(free.size(), 1u);
+  EXPECT_EQ(free[0], (std::vector<int>{0, 2, 3}));
+}
+
+int facet_named(const forward::Stone& stone, const std::string& name) {
+  for (std::size_t f = 0; f < stone.facets.size(); ++f)
+    if (stone.facets[f].name == name) return static_cast<int>(f);
+  return -1;
+}
+
+bool meets(const PredictedBeam& beam, int facet) {
+  return std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end();
+}
+
+// Two wrong facets of a brilliant holding each other's traces, as the fit left lower
+// girdle facets 4 and 11 at 0.4 deg (docs/reconstruction.md): every detection of a
+// lower_girdle_11 beam is matched to one lower_girdle_4 beam that avoids facet 11. Searched alone,
+// facet 11 sees its own traces taken by a beam that avoids it and finds nothing; searched together
+// with facet 4, they are free, and the search finds facet 11's true normal to its fine grid.
+// Release only: under ASan it repeats what DetectionsHeldByAnySearchedFacetAreFree and
+// distance_slopes_test.cc's FacetSearch tests sanitize.
+TEST(FacetSearchReleaseOnly, TwoLockedFacetsAreSearchedAgainstEachOthersTraces) {
+  const calib::Rig rig = testing::lab_rig();
+  const forward::Stone truth = testing::brilliant_8mm();
+  const int lg4 = facet_named(truth, "lower_girdle_4"),
+            lg11 = facet_named(truth, "lower_girdle_11");
+  ASSERT_GE(lg4, 0);
+  ASSERT_GE(lg11, 0);
+  PredictionOptions prediction;
+  const std::vector<PredictedBeam> true_beams =
+      predict_traces(truth, rig.stone_pose, rig, prediction);
+  PhotoObservation photo;
+  photo.rig = rig;
+  for (const PredictedBeam& b : true_beams) {
+    DetectedTrace d;
+    d.pixel = b.pixel;
+    photo.detected.push_back(d);
+  }
+
+  FitParameters off = initial_parameters(truth, 1);
+  const Eigen::Vector3d true_normal = truth.facets[lg11].normal_in_stone;
+  const Eigen::Vector3d turned =
+      Eigen::AngleAxisd(0.6 * M_PI / 180.0, true_normal.unitOrthogonal()) * true_normal;
+  off.normals_in_stone[lg11] = {turned.x(), turned.y(), turned.z()};
+  const std::vector<std::vector<PredictedBeam>> beams = {
+      predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction)};
+  const auto owner = std::find_if(beams[0].begin(), beams[0].end(), [&](const PredictedBeam& b) {
+    return meets(b, lg4) && !meets(b, lg11);
+  });
+  ASSERT_NE(owner, beams[0].end());
+  std::vector<MatchedTrace> matches;
+  int held_by_lg4 = 0;
+  for (std::size_t j = 0; j < true_beams.size(); ++j) {
+    const bool of_lg11 = meets(true_beams[j], lg11);
+    held_by_lg4 += of_lg11 ? 1 : 0;
+    matches.push_back({0, of_lg11 ? *owner : true_beams[j], static_cast<int>(j)});
+  }
+  ASSERT_GE(held_by_lg4, 10);
+
+  const std::optional<FacetSearchResult> alone =
+      search_facet_normal(truth, off, lg11, {photo}, beams,
+                          free_detections_for({lg11}, matches, {photo}), FacetSearchOptions{});
+  EXPECT_FALSE(alone.has_value());
+  const std::optional<FacetSearchResult> together =
+      search_facet_normal(truth, off, lg11, {photo}, beams,
+                          free_detections_for({lg4, lg11}, matches, {photo}), FacetSearchOptions{});
+  ASSERT_TRUE(together.has_value());
+  const Eigen::Vector3d n(together->normal_in_stone[0], together->normal_in_stone[1],
+                          together->normal_in_stone[2]);
+  EXPECT_LT(testing::angle_deg(n, true_normal), 0.015);  // the 0.01 deg grid, diagonally
+  EXPECT_GT(together->explained, together->explained_before);
+}
+
+}  // namespace
+}  // namespace facetlab::inverse
