@@ -333,11 +333,9 @@ std::vector<MatchedTrace> avoiding(const std::vector<MatchedTrace>& matches,
 
 // Facets no trace constrains, or locked onto wrong ones, get a direct search
 // (inverse/facet_search.h) from the current fit; returns how many moved.
-// only_unlanded: move only the facets fewer than min_explained of whose beams land where
-// they are (after the distance round, where moving a facet costs one more).
 int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
                   const RoundMatches& matches, const ReconstructOptions& options, FitState* state,
-                  const std::function<void(const std::string&)>& progress, bool only_unlanded) {
+                  const std::function<void(const std::string&)>& progress) {
   std::vector<std::vector<PredictedBeam>> beams =  // at the current parameters
       simulate(cad, state->parameters, photos, options);
   const std::vector<SearchedFacet> searched =
@@ -349,11 +347,9 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
   int moved = 0;
   for (const SearchedFacet& s : searched) {
     if (beams.empty()) beams = simulate(cad, state->parameters, photos, options);
-    const FacetSearchOptions search_options;
-    const std::optional<FacetSearchResult> found =
-        search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, search_options);
+    const std::optional<FacetSearchResult> found = search_facet_normal(
+        cad, state->parameters, s.facet, photos, beams, free, FacetSearchOptions{});
     if (!found) continue;
-    if (only_unlanded && found->explained_before >= search_options.min_explained) continue;
     state->parameters.normals_in_stone[s.facet] = found->normal_in_stone;
     beams.clear();  // the moved facet changes the other facets' beams
     ++moved;
@@ -578,7 +574,7 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
       if (settled || ++distance_rounds >= kDistanceRounds) {
         if (search_with_distances) {
           search_with_distances = false;
-          if (search_facets(cad, photos, matches, options, &state, progress, true) > 0) {
+          if (search_facets(cad, photos, matches, options, &state, progress) > 0) {
             previous.clear();
             distance_rounds = 0;  // one more distance round, to match and fit what moved
             continue;
@@ -589,7 +585,7 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
     } else if (settled || --matching_rounds_left <= 0) {
       if (search_settled) {
         search_settled = false;
-        if (search_facets(cad, photos, matches, options, &state, progress, false) > 0) {
+        if (search_facets(cad, photos, matches, options, &state, progress) > 0) {
           previous.clear();
           matching_rounds_left = 2;  // match the found facets' traces and fit them
           continue;
