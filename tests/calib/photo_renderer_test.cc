@@ -412,7 +412,9 @@ TEST(SensorModelTest, BadSettingsAreInputErrors) {
   EXPECT_THROW(validate_render_options(options, plane_rig().camera), InputError);
 }
 
-TEST(PhotoRendererTest, SameSeedSameBytesOtherSeedOtherNoise) {
+// Release only: three full renders, 22 s under the sanitizers, whose pass the other
+// renderer tests cover on the same code.
+TEST(PhotoRendererTestReleaseOnly, SameSeedSameBytesOtherSeedOtherNoise) {
   const Rig rig = plane_rig();
   const forward::TraceResult result = square_trace(Vector3d(-20, 10, 120), 2.0, 1e-4);
   RenderOptions options;

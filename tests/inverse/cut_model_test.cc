@@ -208,8 +208,12 @@ ReconstructResult fit_cut(const forward::Stone& cad, const forward::Stone& truth
 // 0.3 deg steeper and whose pavilion is 0.2 deg flatter than the CAD's (which the tiers
 // express exactly: each tier turns as a whole and moves by one distance), fitted from a
 // CAD stripped of its cut parameters. Every facet within 0.02 deg; the crown's and
-// pavilion's slope changes within 3.5 of their sigmas of +0.3 and -0.2 deg.
-TEST(CutModelFit, TiersOfAStoneWithoutCutParameters) {
+// pavilion's slope changes within 3.5 of their sigmas of +0.3 and -0.2 deg. Release only:
+// 23 s under the sanitizers, whose pass covers the same code with
+// FacetTiers.ChatonTiersAndTheirSlopeChange (the tier planes),
+// CutModel.CostIsTheFacetCostOnTheCutsPlanes (a model's cost through Jets) and
+// CutModelFit.ChatonCutParametersFromOnePhoto (a model's solve).
+TEST(CutModelFitReleaseOnly, TiersOfAStoneWithoutCutParameters) {
   const calib::Rig rig = lab_rig();
   forward::Stone cad = testing::chaton_8mm();
   cad.cut.reset();
