@@ -2,10 +2,14 @@
 // brilliant (57) lit along the axis by a disc beam wider than the stone, for flux cut-offs
 // 1e-2 ... 1e-8 (depth 40) and for depth limits 4 ... 32 (cut-off 1e-8). Counters: exit
 // beams, beams created, and the untraced fraction of the input flux. The stone's solid is
-// prepared once outside the timing loop; BM_PrepareStone times that step.
+// prepared once outside the timing loop; BM_PrepareStone times that step, for the designs
+// (corners where many facets meet exactly) and for stones off their design (every corner
+// where three facets meet: the stones a fit traces).
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
+#include <random>
 
 #include "forward/cuts.h"
 #include "forward/tracer.h"
@@ -56,8 +60,25 @@ void BM_PrepareStone(benchmark::State& state, const std::string& type) {
   const Stone stone = bench_stone(type);
   for (auto _ : state) benchmark::DoNotOptimize(prepare_stone(stone).faces.faces.data());
 }
+// Every normal turned by up to 0.5 deg, every distance moved by up to 20 um.
+void BM_PrepareStone_OffDesign(benchmark::State& state, const std::string& type) {
+  Stone stone = bench_stone(type);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (Facet& f : stone.facets) {
+    const Eigen::Vector3d axis =
+        Eigen::AngleAxisd(M_PI * unit(rng), f.normal_in_stone) * f.normal_in_stone.unitOrthogonal();
+    f.normal_in_stone = Eigen::AngleAxisd(0.5 * M_PI / 180.0 * unit(rng), axis) * f.normal_in_stone;
+    f.distance_mm += 0.02 * unit(rng);
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(prepare_stone(stone).faces.faces.data());
+}
 BENCHMARK_CAPTURE(BM_PrepareStone, chaton, std::string("chaton"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PrepareStone, round_brilliant, std::string("round_brilliant"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PrepareStone_OffDesign, chaton, std::string("chaton"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PrepareStone_OffDesign, round_brilliant, std::string("round_brilliant"))
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_TraceFluxCutoff, chaton, std::string("chaton"))

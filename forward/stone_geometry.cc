@@ -1,14 +1,17 @@
 #include "forward/stone_geometry.h"
 
-#include <CGAL/Convex_hull_3/dual/halfspace_intersection_3.h>
+#include <CGAL/Convex_hull_3/dual/Convex_hull_traits_dual_3.h>
 #include <CGAL/Convex_hull_3/dual/halfspace_intersection_interior_point_3.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/HalfedgeDS_default.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/convex_hull_3.h>
+#include <CGAL/intersections.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -93,12 +96,92 @@ Exact::Point_3 interior_point(const std::vector<Exact::Plane_3>& planes,
     return origin;
   }
   const auto found = CGAL::halfspace_intersection_interior_point_3(planes.begin(), planes.end());
+  // Rounded to double: the dual hull runs on the inexact kernel (exact_corners).
+  const Exact::Point_3 rounded =
+      found ? Exact::Point_3(CGAL::to_double(found->x()), CGAL::to_double(found->y()),
+                             CGAL::to_double(found->z()))
+            : origin;
   if (!found || !std::all_of(planes.begin(), planes.end(),
-                             [&](const auto& h) { return h.has_on_negative_side(*found); })) {
+                             [&](const auto& h) { return h.has_on_negative_side(rounded); })) {
     throw InputError(
         located(source, "facets", "the facets enclose no volume (empty or flat intersection)"));
   }
-  return *found;
+  return rounded;
+}
+
+// The solid's corners, exact, in exact lexicographic order, and per facet the corners on
+// its plane (ascending; empty for a facet equal to an earlier one).
+struct ExactCorners {
+  std::vector<Exact::Point_3> vertices;
+  std::vector<std::vector<int>> on_plane;
+};
+
+// CGAL's halfspace_intersection_3, with the incidences it knows but does not return: the
+// solid is the dual of the convex hull of the planes seen as points about an interior
+// point, each hull face a corner (where its three planes meet) and each hull vertex a
+// facet. Testing every facet against every corner exactly instead (Plane_3::has_on) cost
+// three quarters of a brilliant's geometry, since every true incidence is an exact zero
+// the interval filter cannot decide. The hull runs on the inexact kernel: its dual traits
+// only evaluate exact predicates of the input planes (no constructions), so it is the same
+// hull; the corners are constructed exactly as CGAL does.
+// Coincident corners (planes meeting in one point by design: the dual hull triangulates
+// them) share one exact point and pool their facets.
+ExactCorners exact_corners(const std::vector<Facet>& facets,
+                           const std::vector<Exact::Plane_3>& planes,
+                           const std::vector<int>& first_equal, const Exact::Point_3& inside) {
+  using DualTraits = CGAL::Convex_hull_3::Convex_hull_traits_dual_3<Inexact>;
+  using DualHull = CGAL::HalfedgeDS_default<DualTraits, CGAL::HalfedgeDS_items_3>;
+  // inside has double coordinates (interior_point), so both kernels hold it exactly.
+  const Inexact::Point_3 inside_inexact(CGAL::to_double(inside.x()), CGAL::to_double(inside.y()),
+                                        CGAL::to_double(inside.z()));
+  const Exact::Point_3& origin = inside;
+  std::vector<Inexact::Plane_3> inexact_planes;
+  std::map<std::array<double, 4>, int> index_of_plane;  // first facet with these coefficients
+  for (std::size_t i = 0; i < facets.size(); ++i) {
+    const Facet& f = facets[i];
+    const std::array<double, 4> abcd = {f.normal_in_stone.x(), f.normal_in_stone.y(),
+                                        f.normal_in_stone.z(), -f.distance_mm};
+    inexact_planes.emplace_back(abcd[0], abcd[1], abcd[2], abcd[3]);
+    index_of_plane.emplace(abcd, static_cast<int>(i));
+  }
+  DualHull dual;
+  CGAL::convex_hull_3(inexact_planes.begin(), inexact_planes.end(), dual,
+                      DualTraits(inside_inexact));
+  const auto facet_of = [&](const Inexact::Plane_3& p) {
+    return index_of_plane.at({p.a(), p.b(), p.c(), p.d()});
+  };
+
+  std::map<Exact::Point_3, std::set<int>> facets_at;  // Point_3 < is exact lexicographic order
+  for (auto face : faces(dual)) {
+    const auto h = face->halfedge();
+    std::array<int, 3> corner_facets = {facet_of(h->vertex()->point()),
+                                        facet_of(h->next()->vertex()->point()),
+                                        facet_of(h->next()->next()->vertex()->point())};
+    // As CGAL's build_primal_polyhedron: the planes shifted to the interior point, met,
+    // shifted back; in facet order, so that a corner rounds the same whichever halfedge
+    // the hull starts its face at.
+    std::sort(corner_facets.begin(), corner_facets.end());
+    std::array<Exact::Plane_3, 3> shifted;
+    for (int k = 0; k < 3; ++k) {
+      const Exact::Plane_3& p = planes[corner_facets[k]];
+      const Exact::FT d = p.d() + origin.x() * p.a() + origin.y() * p.b() + origin.z() * p.c();
+      shifted[k] = Exact::Plane_3(p.a(), p.b(), p.c(), d);
+    }
+    const auto met = CGAL::intersection(shifted[0], shifted[1], shifted[2]);
+    const Exact::Point_3* point = met ? boost::get<Exact::Point_3>(&*met) : nullptr;
+    if (point == nullptr) throw std::logic_error("compute_geometry: a hull face is not a corner");
+    std::set<int>& at = facets_at[Exact::Point_3(origin.x() + point->x(), origin.y() + point->y(),
+                                                 origin.z() + point->z())];
+    for (int f : corner_facets) at.insert(first_equal[f]);
+  }
+
+  ExactCorners corners;
+  corners.on_plane.resize(facets.size());
+  for (const auto& [point, at] : facets_at) {
+    for (int f : at) corners.on_plane[f].push_back(static_cast<int>(corners.vertices.size()));
+    corners.vertices.push_back(point);
+  }
+  return corners;
 }
 
 Eigen::Vector3d to_eigen(const Exact::Point_3& p) {
@@ -190,21 +273,24 @@ StoneGeometry compute_geometry(const std::vector<Facet>& facets, const std::stri
   for (const Facet& f : facets) planes.push_back(exact_plane(f));
   const Exact::Point_3 inside = interior_point(planes, source);
 
-  CGAL::Surface_mesh<Exact::Point_3> solid;
-  CGAL::halfspace_intersection_3(planes.begin(), planes.end(), solid, boost::make_optional(inside));
-
-  // The dual hull triangulates planes meeting in one point into several coincident
-  // vertices; exact comparison merges them. The vertices are numbered in exact
-  // lexicographic order, not in the mesh's: CGAL's order follows the heap, and the numbering
-  // decides which member of a cluster of nearly coincident corners (merge_close_vertices)
-  // places the merged vertex, so the same facets gave solids that differed at 1e-16 mm, and
-  // traced stones that differed at 1e-13 px, from one call to the next.
-  std::vector<Exact::Point_3> exact_vertices;
-  {
-    std::set<Exact::Point_3> sorted;  // Point_3 < is exact lexicographic order
-    for (auto v : solid.vertices()) sorted.insert(solid.point(v));
-    exact_vertices.assign(sorted.begin(), sorted.end());
+  // Of equal planes, only the first bounds the solid; the others are redundant.
+  std::vector<int> first_equal(facets.size());
+  for (size_t i = 0; i < facets.size(); ++i) {
+    first_equal[i] = static_cast<int>(i);
+    for (size_t j = 0; j < i; ++j) {
+      if (planes[j] == planes[i]) {
+        first_equal[i] = static_cast<int>(j);
+        break;
+      }
+    }
   }
+  // The vertices are numbered in exact lexicographic order, not in the hull's: that order
+  // follows the heap, and the numbering decides which member of a cluster of nearly
+  // coincident corners (merge_close_vertices) places the merged vertex, so the same facets
+  // gave solids that differed at 1e-16 mm, and traced stones that differed at 1e-13 px, from
+  // one call to the next.
+  const ExactCorners corners = exact_corners(facets, planes, first_equal, inside);
+  const std::vector<Exact::Point_3>& exact_vertices = corners.vertices;
 
   std::vector<Eigen::Vector3d> rounded;
   for (const auto& p : exact_vertices) rounded.push_back(to_eigen(p));
@@ -220,14 +306,7 @@ StoneGeometry compute_geometry(const std::vector<Facet>& facets, const std::stri
   std::vector<std::string> collapsed;  // facets whose outline merged into a point or segment
 
   for (size_t i = 0; i < facets.size(); ++i) {
-    bool duplicate = false;
-    for (size_t j = 0; j < i && !duplicate; ++j) duplicate = (planes[j] == planes[i]);
-    std::vector<int> on_plane;
-    if (!duplicate) {
-      for (size_t v = 0; v < exact_vertices.size(); ++v) {
-        if (planes[i].has_on(exact_vertices[v])) on_plane.push_back(static_cast<int>(v));
-      }
-    }
+    const std::vector<int>& on_plane = corners.on_plane[i];
     if (on_plane.size() < 3) {
       g.redundant_facets.push_back(facets[i].name);
       continue;

@@ -15,12 +15,16 @@
 #include <string>
 
 #include "forward/error.h"
+#include "inverse/pixel_grid.h"
 
 namespace facetlab::inverse {
 namespace {
 
 constexpr const char* kWhere = "match_traces";
 constexpr int kSweeps = 4;  // local displacement sweeps (step 3); the window halves each time
+// The detections' grid (inverse/pixel_grid.h): windows run from ~3 px (the final gate) to
+// max_displacement_px (50 px), visiting ~4 to ~80 cells.
+constexpr double kDetectionCellPx = 8.0;
 
 // ---- Input checks ----
 
@@ -197,18 +201,28 @@ struct Candidate {
   double weight;
 };
 
-// Per predicted trace, the detections within window_px of pixel + displacement.
+// The detected traces and the grid of their pixels.
+struct Detections {
+  const std::vector<DetectedTrace>& traces;
+  PixelGrid grid;
+};
+
+std::vector<Eigen::Vector2d> pixels_of(const std::vector<DetectedTrace>& detected) {
+  std::vector<Eigen::Vector2d> pixels;
+  for (const DetectedTrace& d : detected) pixels.push_back(d.pixel);
+  return pixels;
+}
+
+// Per predicted trace, the detections within window_px of pixel + displacement, in index
+// order.
 std::vector<std::vector<Candidate>> gather_candidates(
-    const std::vector<PredictedTrace>& predicted, const std::vector<DetectedTrace>& detected,
+    const std::vector<PredictedTrace>& predicted, const Detections& detections,
     const std::vector<Eigen::Vector2d>& displacement_px, double window_px) {
   std::vector<std::vector<Candidate>> out(predicted.size());
-  const double window2 = window_px * window_px;
+  std::vector<int> near;
   for (std::size_t i = 0; i < predicted.size(); ++i) {
-    const Eigen::Vector2d expected = predicted[i].pixel + displacement_px[i];
-    for (std::size_t j = 0; j < detected.size(); ++j) {
-      if ((detected[j].pixel - expected).squaredNorm() > window2) continue;
-      out[i].push_back({static_cast<int>(j), detected[j].pixel - predicted[i].pixel, 1.0});
-    }
+    detections.grid.within(predicted[i].pixel + displacement_px[i], window_px, &near);
+    for (int j : near) out[i].push_back({j, detections.traces[j].pixel - predicted[i].pixel, 1.0});
   }
   return out;
 }
@@ -225,11 +239,12 @@ void normalise_weights(std::vector<Candidate>& candidates) {
 
 // Mutual-best pairs: each one's lowest-cost candidate is the other.
 std::vector<Pair> mutual_best_pairs(const std::vector<PredictedTrace>& predicted,
-                                    const std::vector<DetectedTrace>& detected,
+                                    const Detections& detections,
                                     const std::vector<Eigen::Vector2d>& displacement_px,
                                     double window_px, const CostModel& model) {
+  const std::vector<DetectedTrace>& detected = detections.traces;
   const std::vector<std::vector<Candidate>> candidates =
-      gather_candidates(predicted, detected, displacement_px, window_px);
+      gather_candidates(predicted, detections, displacement_px, window_px);
   constexpr double kNone = std::numeric_limits<double>::infinity();
   std::vector<int> best_of_predicted(predicted.size(), -1);
   std::vector<int> best_of_detected(detected.size(), -1);
@@ -257,8 +272,8 @@ std::vector<Pair> mutual_best_pairs(const std::vector<PredictedTrace>& predicted
 // ---- Step 1: global shift ----
 
 Eigen::Vector2d estimate_global_shift(const std::vector<PredictedTrace>& predicted,
-                                      const std::vector<DetectedTrace>& detected,
-                                      const MatchOptions& o) {
+                                      const Detections& detections, const MatchOptions& o) {
+  const std::vector<DetectedTrace>& detected = detections.traces;
   std::vector<double> flux_p, flux_d;
   for (const PredictedTrace& p : predicted) flux_p.push_back(p.flux_w);
   for (const DetectedTrace& d : detected) flux_d.push_back(d.flux);
@@ -266,7 +281,7 @@ Eigen::Vector2d estimate_global_shift(const std::vector<PredictedTrace>& predict
 
   const std::vector<Eigen::Vector2d> zero(predicted.size(), Eigen::Vector2d::Zero());
   std::vector<std::vector<Candidate>> candidates =
-      gather_candidates(predicted, detected, zero, o.max_displacement_px);
+      gather_candidates(predicted, detections, zero, o.max_displacement_px);
   for (std::size_t i = 0; i < predicted.size(); ++i) {
     if (o.flux_weight > 0)
       for (Candidate& c : candidates[i])
@@ -374,12 +389,13 @@ bool consensus_displacement(const std::vector<const Candidate*>& votes, double t
 // One Jacobi sweep: every predicted trace's displacement becomes the consensus of its own
 // and its neighbours' candidates within window_px of their current estimates.
 std::vector<Eigen::Vector2d> local_displacement_sweep(
-    const std::vector<PredictedTrace>& predicted, const std::vector<DetectedTrace>& detected,
+    const std::vector<PredictedTrace>& predicted, const Detections& detections,
     const std::vector<std::vector<int>>& neighbours,
     const std::vector<Eigen::Vector2d>& displacement_px, double window_px, double tolerance_px,
     const CostModel& model) {
+  const std::vector<DetectedTrace>& detected = detections.traces;
   std::vector<std::vector<Candidate>> candidates =
-      gather_candidates(predicted, detected, displacement_px, window_px);
+      gather_candidates(predicted, detections, displacement_px, window_px);
   for (std::size_t i = 0; i < predicted.size(); ++i) {
     // Flux agreement weights the candidates: a mismatch of 1 decade (at the default
     // weight) leaves a third of the vote.
@@ -519,6 +535,7 @@ MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
   const int m = static_cast<int>(detected.size());
   MatchResult result;
   result.displacement_px.assign(n, Eigen::Vector2d::Zero());
+  const Detections detections{detected, PixelGrid(pixels_of(detected), kDetectionCellPx)};
 
   CostModel model;
   model.flux_weight = options.flux_weight;
@@ -528,7 +545,7 @@ MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
   model.log10_flux_scale = options.log10_flux_scale.value_or(0);
 
   if (n > 0 && m > 0 && options.use_displacement_model) {
-    result.global_shift_px = estimate_global_shift(predicted, detected, options);
+    result.global_shift_px = estimate_global_shift(predicted, detections, options);
     result.displacement_px.assign(n, result.global_shift_px);
     const std::vector<std::vector<int>> neighbours =
         nearest_neighbours(predicted, options.neighbours);
@@ -541,15 +558,16 @@ MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
     if (estimate_scale)
       model.log10_flux_scale = estimate_log10_flux_scale(
           predicted, detected,
-          mutual_best_pairs(predicted, detected, result.displacement_px, window_px, model));
+          mutual_best_pairs(predicted, detections, result.displacement_px, window_px, model));
     std::vector<Pair> pairs;
     std::optional<double> sigma;
     // Without neighbours a trace would follow its own best candidate: no model at all.
     const int sweeps = options.neighbours > 0 ? kSweeps : 0;
     for (int sweep = 0; sweep < sweeps; ++sweep) {
-      result.displacement_px = local_displacement_sweep(
-          predicted, detected, neighbours, result.displacement_px, window_px, tolerance_px, model);
-      pairs = mutual_best_pairs(predicted, detected, result.displacement_px, window_px, model);
+      result.displacement_px =
+          local_displacement_sweep(predicted, detections, neighbours, result.displacement_px,
+                                   window_px, tolerance_px, model);
+      pairs = mutual_best_pairs(predicted, detections, result.displacement_px, window_px, model);
       if (estimate_scale)
         model.log10_flux_scale = estimate_log10_flux_scale(predicted, detected, pairs);
       sigma = residual_sigma_px(predicted, detected, pairs, result.displacement_px);
@@ -575,19 +593,19 @@ MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
     // No displacement model: the flux scale from the mutual-best pairs within the gate.
     model.log10_flux_scale = estimate_log10_flux_scale(
         predicted, detected,
-        mutual_best_pairs(predicted, detected, result.displacement_px, options.gate_px, model));
+        mutual_best_pairs(predicted, detections, result.displacement_px, options.gate_px, model));
   }
   result.log10_flux_scale = model.log10_flux_scale;
   result.effective_gate_px = model.gate_px;
 
   // Step 5: every pair within the gate that beats leaving both unmatched is an edge.
   std::vector<Edge> edges;
-  const double gate2 = model.gate_px * model.gate_px;
+  std::vector<int> near;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d expected = predicted[i].pixel + result.displacement_px[i];
-    for (int j = 0; j < m; ++j) {
+    detections.grid.within(expected, model.gate_px, &near);
+    for (int j : near) {
       const double residual2 = (detected[j].pixel - expected).squaredNorm();
-      if (residual2 > gate2) continue;
       const double cost = pair_cost(predicted[i], detected[j], std::sqrt(residual2), model);
       if (cost < 1) edges.push_back({i, j, cost});
     }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "inverse/pixel_grid.h"
 #include "inverse/trace_cost.h"
 
 namespace facetlab::inverse {
@@ -19,7 +20,7 @@ struct PhotoBeams {
   Eigen::Matrix3d base_rotation;
   double n_stone;
   std::vector<const PredictedBeam*> beams;
-  std::vector<Eigen::Vector2d> free_px;
+  PixelGrid free_px;  // the free detections' pixels
 };
 
 // How many beams land within landing_px of a free detection (each detection explains
@@ -47,12 +48,8 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
                       p.seat->rotation_aa.data(), p.seat->offset_mm.data(),
                       p.laser_tilt_rad->data(), &pixel))
         continue;
-      int best = -1;
       double best_px = landing_px;
-      for (std::size_t j = 0; j < p.free_px.size(); ++j) {
-        const double d = (p.free_px[j] - pixel).norm();
-        if (d < best_px) best_px = d, best = static_cast<int>(j);
-      }
+      const int best = p.free_px.nearest_below(pixel, landing_px, &best_px);
       if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
       taken.push_back(best);
       ++score.explained;
@@ -62,23 +59,26 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
   return score;
 }
 
+// cell_px: the free detections' grid cell, the coarse landing radius.
 std::vector<PhotoBeams> beams_of_facet(const forward::Stone& cad, const FitParameters& parameters,
                                        int facet, const std::vector<PhotoObservation>& photos,
                                        const std::vector<std::vector<PredictedBeam>>& beams,
-                                       const std::vector<std::vector<int>>& free_detections) {
+                                       const std::vector<std::vector<int>>& free_detections,
+                                       double cell_px) {
   std::vector<PhotoBeams> facet_beams;
   for (std::size_t p = 0; p < photos.size(); ++p) {
+    std::vector<Eigen::Vector2d> free_px;
+    for (int j : free_detections[p]) free_px.push_back(photos[p].detected[j].pixel);
     PhotoBeams pb{&photos[p],
                   &parameters.seats[p],
                   &parameters.laser_tilts_rad[p],
                   seat_base_rotation(photos[p].rig, photos[p].turn_deg),
                   cad.material.refractive_index.at(photos[p].rig.laser.wavelength_nm),
                   {},
-                  {}};
+                  PixelGrid(std::move(free_px), cell_px)};
     for (const PredictedBeam& beam : beams[p])
       if (std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end())
         pb.beams.push_back(&beam);
-    for (int j : free_detections[p]) pb.free_px.push_back(photos[p].detected[j].pixel);
     facet_beams.push_back(std::move(pb));
   }
   return facet_beams;
@@ -102,8 +102,8 @@ std::optional<FacetSearchResult> search_facet_normal(
     const std::vector<PhotoObservation>& photos,
     const std::vector<std::vector<PredictedBeam>>& beams,
     const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
-  const std::vector<PhotoBeams> facet_beams =
-      beams_of_facet(cad, parameters, facet, photos, beams, free_detections);
+  const std::vector<PhotoBeams> facet_beams = beams_of_facet(
+      cad, parameters, facet, photos, beams, free_detections, options.coarse_landing_px);
   std::vector<forward::Plane<double>> planes = planes_in_stone(parameters);
   const Eigen::Vector3d current = planes[facet].normal;
   // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
