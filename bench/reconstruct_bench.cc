@@ -20,7 +20,7 @@
 // - BM_LaserTilt_Synthetic: photos taken with the laser off the rig's direction, fitted
 //   with and without the laser's tilt among the nuisances (--prior-laser-deg).
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
-//   to 0.2 ... 0.5 deg, from one photo and from two (the stone turned 22.5 deg between
+//   to 0.2 ... 0.5 deg, from one photo, two and three (the stone turned 22.5 deg between
 //   them): the worst facet error, over all facets and over those the fit says the photos
 //   determine, and how many normals it holds at the CAD.
 //
@@ -284,9 +284,6 @@ BENCHMARK(BM_Basin)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
-// The round brilliant (57 facets) from its CAD, facets off by up to 0.5 deg and 20 um, the
-// stone tilted 0.5 deg, one photo of synthetic detections (argument: the seed). It does not
-// converge yet: the worst error stays far above issue 6's 0.05 deg.
 // The brilliant's facets the fit holds at the CAD (not determined by the photos), and the
 // worst rig-frame normal error over the others.
 void set_brilliant_counters(benchmark::State& state, const ReconstructResult& fit,
@@ -341,6 +338,8 @@ BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
   return c;
 }
 
+// The round brilliant (57 facets) from its CAD, facets off by up to 0.2 ... 0.5 deg and
+// 20 um, from one, two and three photos (docs/reconstruction.md, "The round brilliant").
 // Arguments: the perturbation (centidegrees), the seed, the number of photos.
 void BM_Brilliant_Synthetic(benchmark::State& state) {
   const BrilliantCase c =
@@ -354,7 +353,7 @@ void BM_Brilliant_Synthetic(benchmark::State& state) {
 }
 BENCHMARK(BM_Brilliant_Synthetic)
     ->ArgsProduct({{20, 30, 40, 50}, {1, 2, 3}, {1}})
-    ->ArgsProduct({{40, 50}, {1, 2, 3}, {2}})
+    ->ArgsProduct({{40, 50}, {1, 2, 3}, {2, 3}})
     ->ArgNames({"max_centideg", "seed", "photos"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

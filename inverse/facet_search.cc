@@ -160,16 +160,23 @@ std::optional<FacetSearchResult> search_facet_normal(
       {normal.x(), normal.y(), normal.z()}, best.score.explained, before.explained};
 }
 
+std::vector<int> traces_per_facet(const std::vector<MatchedTrace>& matched, std::size_t facets) {
+  std::vector<const std::vector<int>*> paths;
+  for (const MatchedTrace& m : matched) paths.push_back(&m.beam.path);
+  return beams_per_facet(facets, paths);
+}
+
+bool meets_any(const std::vector<int>& path, const std::set<int>& facets) {
+  return std::any_of(path.begin(), path.end(), [&](int f) { return facets.count(f) > 0; });
+}
+
 std::vector<std::vector<int>> free_detections_for(const std::set<int>& searched,
                                                   const std::vector<MatchedTrace>& matched,
                                                   const std::vector<PhotoObservation>& photos) {
   std::vector<std::vector<bool>> taken(photos.size());
   for (std::size_t p = 0; p < photos.size(); ++p) taken[p].assign(photos[p].detected.size(), false);
-  for (const MatchedTrace& m : matched) {
-    const bool meets_searched = std::any_of(m.beam.path.begin(), m.beam.path.end(),
-                                            [&](int f) { return searched.count(f) > 0; });
-    if (!meets_searched) taken[m.photo][m.detected] = true;
-  }
+  for (const MatchedTrace& m : matched)
+    if (!meets_any(m.beam.path, searched)) taken[m.photo][m.detected] = true;
   std::vector<std::vector<int>> free(photos.size());
   for (std::size_t p = 0; p < photos.size(); ++p)
     for (std::size_t j = 0; j < taken[p].size(); ++j)
@@ -187,11 +194,10 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
   // predicted beams than kShareMinBeams have too few for a share to mean anything.
   constexpr double kLockedShareOfMedian = 0.5;
   constexpr int kShareMinBeams = 20;
-  std::vector<const std::vector<int>*> matched_paths, predicted_paths;
-  for (const MatchedTrace& m : matched) matched_paths.push_back(&m.beam.path);
+  std::vector<const std::vector<int>*> predicted_paths;
   for (const auto& photo : beams)
     for (const PredictedBeam& b : photo) predicted_paths.push_back(&b.path);
-  const std::vector<int> matched_per_facet = beams_per_facet(facets, matched_paths);
+  const std::vector<int> matched_per_facet = traces_per_facet(matched, facets);
   const std::vector<int> predicted_per_facet = beams_per_facet(facets, predicted_paths);
   std::vector<double> share(facets, 0.0), shares;
   for (std::size_t f = 0; f < facets; ++f) {

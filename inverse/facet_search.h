@@ -71,6 +71,13 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
                                             const std::vector<MatchedTrace>& matched,
                                             const std::vector<std::vector<PredictedBeam>>& beams);
 
+// How many matched traces meet each of the stone's `facets` facets (a beam through a facet
+// twice counts once).
+std::vector<int> traces_per_facet(const std::vector<MatchedTrace>& matched, std::size_t facets);
+
+// Whether the path meets any facet of the set.
+bool meets_any(const std::vector<int>& path, const std::set<int>& facets);
+
 // Per photo, the detections no matched beam avoiding every facet of `searched` has taken:
 // those the searched facets' own beams may claim. A detection a wrong facet's beam holds
 // is free for the others searched with it: two wrong facets hold each other's traces (a

@@ -39,6 +39,7 @@ struct FitReportInput {
 };
 
 std::vector<FittedParameter> fitted_parameters(const FitReportInput& input);
+// One per CAD facet, in the CAD's order (matched_traces left at 0 for the caller).
 std::vector<FacetDeviation> facet_deviations(const FitReportInput& input);
 
 }  // namespace facetlab::inverse

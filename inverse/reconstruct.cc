@@ -309,13 +309,11 @@ struct FitState {
 // reproduce (a brilliant's upper girdle facets, 0.2-0.3 deg off: docs/reconstruction.md);
 // nothing confirms them, so they are held at the prior too.
 std::set<int> unconfirmed_normals(const std::vector<MatchedTrace>& final_matches,
-                                  const HeldFacets& held, const forward::Stone& cad) {
-  std::vector<bool> met(cad.facets.size(), false);
-  for (const MatchedTrace& m : final_matches)
-    for (int f : m.beam.path) met[f] = true;
+                                  const HeldFacets& held, std::size_t facets) {
+  const std::vector<int> met = traces_per_facet(final_matches, facets);
   std::set<int> unconfirmed;
-  for (std::size_t f = 0; f < met.size(); ++f)
-    if (!met[f] && held.normals.count(static_cast<int>(f)) == 0)
+  for (std::size_t f = 0; f < facets; ++f)
+    if (met[f] == 0 && held.normals.count(static_cast<int>(f)) == 0)
       unconfirmed.insert(static_cast<int>(f));
   return unconfirmed;
 }
@@ -325,9 +323,7 @@ std::vector<MatchedTrace> avoiding(const std::vector<MatchedTrace>& matches,
                                    const std::set<int>& facets) {
   std::vector<MatchedTrace> kept;
   for (const MatchedTrace& m : matches)
-    if (std::none_of(m.beam.path.begin(), m.beam.path.end(),
-                     [&](int f) { return facets.count(f) > 0; }))
-      kept.push_back(m);
+    if (!meets_any(m.beam.path, facets)) kept.push_back(m);
   return kept;
 }
 
@@ -633,7 +629,8 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   RoundMatches final_round = match_beams(simulate(cad, parameters, photos, options), photos,
                                          final_gate_px, false, state.flux_weight, flux_scales);
   if (!cut) {
-    const std::set<int> unconfirmed = unconfirmed_normals(final_round.matched, setup.held, cad);
+    const std::set<int> unconfirmed =
+        unconfirmed_normals(final_round.matched, setup.held, cad.facets.size());
     if (!unconfirmed.empty()) {
       setup.held.normals.insert(unconfirmed.begin(), unconfirmed.end());
       reset_held_to_prior(setup.held, prior, &parameters);
@@ -692,10 +689,9 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
                               &parameters, &covariance,    &setup.held,         &options};
   const std::vector<FittedParameter> facet_and_seat = fitted_parameters(report);
   result.parameters.insert(result.parameters.end(), facet_and_seat.begin(), facet_and_seat.end());
-  result.deviations = facet_deviations(report);
-  for (const MatchedTrace& m : final_round.matched)
-    for (int facet : std::set<int>(m.beam.path.begin(), m.beam.path.end()))
-      ++result.deviations[facet].matched_traces;
+  result.deviations = facet_deviations(report);  // in the CAD's facet order
+  const std::vector<int> traces = traces_per_facet(final_round.matched, cad.facets.size());
+  for (std::size_t f = 0; f < traces.size(); ++f) result.deviations[f].matched_traces = traces[f];
   result.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   char line[160];

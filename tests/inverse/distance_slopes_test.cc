@@ -136,7 +136,9 @@ TEST(FacetSearch, FindsAFacetThatNoTraceConstrains) {
                           found->normal_in_stone[2]);
   EXPECT_LT(testing::angle_deg(n, true_normal), 0.015);  // the 0.01 deg grid, diagonally
   EXPECT_GE(found->explained, 3);
-  EXPECT_GT(found->explained, found->explained_before);
+  // 0.6 deg off, the facet's beams land pixels to tens of pixels from their traces; one lands
+  // within 1 px of some detection by chance with p ~ 1 % (FacetSearchOptions).
+  EXPECT_LE(found->explained_before, 1);
 }
 
 // Without the facet's traces among the detections there is nothing to find: no normal

@@ -68,6 +68,21 @@ TEST(FacetSearch, ABeamMeetingAFacetTwiceCountsOnce) {
   EXPECT_EQ(searched[0].facet, 3);
 }
 
+// The count the report's matched_traces and the hold of unconfirmed normals read: 16
+// traces on the path 0 2 0 (facet 0 twice), 16 through facet 1, 4 through facet 3, none
+// through facet 4.
+TEST(FacetSearch, TracesPerFacetCountEachTraceOncePerFacet) {
+  std::vector<PredictedBeam> beams;
+  std::vector<MatchedTrace> matches;
+  for (int k = 0; k < 16; ++k) matches.push_back({0, beam_on({0, 2, 0}), k});
+  add_facet(1, 40, 16, &beams, &matches);
+  add_facet(3, 40, 4, &beams, &matches);
+  EXPECT_EQ(traces_per_facet(matches, 5), (std::vector<int>{16, 16, 16, 4, 0}));
+  EXPECT_TRUE(meets_any({0, 2, 0}, {2, 4}));
+  EXPECT_FALSE(meets_any({0, 2, 0}, {1, 3, 4}));
+  EXPECT_FALSE(meets_any({}, {0}));
+}
+
 // Detection 0 is held by a beam through searched facet 1, 1 by a beam avoiding both
 // searched facets, 2 by one through searched facet 4; 3 by nothing: 0, 2 and 3 are free.
 TEST(FacetSearch, DetectionsHeldByAnySearchedFacetAreFree) {
@@ -146,7 +161,9 @@ TEST(FacetSearchReleaseOnly, TwoLockedFacetsAreSearchedAgainstEachOthersTraces) 
   const Eigen::Vector3d n(together->normal_in_stone[0], together->normal_in_stone[1],
                           together->normal_in_stone[2]);
   EXPECT_LT(testing::angle_deg(n, true_normal), 0.015);  // the 0.01 deg grid, diagonally
-  EXPECT_GT(together->explained, together->explained_before);
+  // 0.6 deg off, the facet's beams land pixels to tens of pixels from their traces; one lands
+  // within 1 px of some detection by chance with p ~ 1 % (FacetSearchOptions).
+  EXPECT_LE(together->explained_before, 1);
 }
 
 }  // namespace
