@@ -610,6 +610,31 @@ std::string few_traces_line(const ReconstructResult& result) {
   return line.empty() ? line : line + "\n";
 }
 
+// The facet normals held at the CAD because the photos do not determine them, the first
+// eight in the stone's facet order ("normals held at the CAD (not determined by the photos;
+// photos of the stone turned on its seat may determine them): upper_girdle_2,
+// upper_girdle_7"). On a brilliant 0.4 deg off, one photo leaves 2-4 upper girdle facets so,
+// three photos none (docs/reconstruction.md).
+std::string held_normals_line(const ReconstructResult& result) {
+  constexpr int kListed = 8;
+  const std::string suffix = ".slope_dev_deg";
+  std::string line;
+  int held = 0;
+  for (const FittedParameter& p : result.parameters) {
+    const bool is_slope = p.name.size() > suffix.size() &&
+                          p.name.compare(p.name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    if (p.determined || !is_slope) continue;
+    if (++held > kListed) continue;
+    line += (line.empty() ? std::string("normals held at the CAD (not determined by the photos; "
+                                        "photos of the stone turned on its seat may determine "
+                                        "them): ")
+                          : std::string(", ")) +
+            plain(p.name.substr(0, p.name.size() - suffix.size()));
+  }
+  if (held > kListed) line += " and " + std::to_string(held - kListed) + " more";
+  return line.empty() ? line : line + "\n";
+}
+
 }  // namespace
 
 std::string format_fit_summary(const ReconstructResult& result) {
@@ -625,6 +650,7 @@ std::string format_fit_summary(const ReconstructResult& result) {
   out += cut_values_line(result);
   out += laser_tilts_line(result);
   out += few_traces_line(result);
+  out += held_normals_line(result);
   const FacetDeviation* normal =
       largest(result.deviations, [](const FacetDeviation& d) { return d.normal_deg; });
   const FacetDeviation* distance =

@@ -403,6 +403,28 @@ TEST(FitSummary, ListsTheFittedLaserTiltsOfEveryPhoto) {
       << summary;
 }
 
+// Normals held at the CAD are listed by facet, the first eight in the stone's order; held
+// distances and other held parameters are not normals.
+TEST(FitSummary, ListsTheNormalsHeldAtTheCad) {
+  ReconstructResult result = two_photo_result();
+  for (int i = 0; i < 10; ++i) {
+    const std::string facet = "upper_girdle_" + std::to_string(i + 1);
+    const bool held = i != 2;  // nine held, upper_girdle_3 determined
+    result.parameters.push_back({facet + ".slope_dev_deg", 0.0, 1.0, 1.0, !held});
+    result.parameters.push_back({facet + ".azimuth_dev_deg", 0.0, 1.0, 1.0, !held});
+    result.parameters.push_back({facet + ".distance_mm", 3.0, 0.05, 0.05, false});
+  }
+  result.parameters.push_back({"slope_dev_deg", 0.0, 1.0, 1.0, false});  // no facet name
+  const std::string summary = format_fit_summary(result);
+  EXPECT_NE(summary.find("\nnormals held at the CAD (not determined by the photos; photos of "
+                         "the stone turned on its seat may determine them): upper_girdle_1, "
+                         "upper_girdle_2, upper_girdle_4, upper_girdle_5, upper_girdle_6, "
+                         "upper_girdle_7, upper_girdle_8, upper_girdle_9 and 1 more\n"),
+            std::string::npos)
+      << summary;
+  EXPECT_EQ(format_fit_summary(two_photo_result()).find("normals held"), std::string::npos);
+}
+
 // Facets on fewer than kFewTraces traces are listed, the first eight in the stone's order.
 TEST(FitSummary, ListsTheFacetsOnTooFewTracesToShowAWrongMatch) {
   ReconstructResult result = two_photo_result();
