@@ -16,6 +16,7 @@
 #include <map>
 #include <numeric>
 #include <set>
+#include <stdexcept>
 
 #include "forward/error.h"
 

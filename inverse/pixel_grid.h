@@ -26,8 +26,6 @@ class PixelGrid {
   // its distance in *distance_px.
   int nearest_below(const Eigen::Vector2d& centre_px, double radius_px, double* distance_px) const;
 
-  const std::vector<Eigen::Vector2d>& points_px() const { return points_px_; }
-
  private:
   struct CellRange {
     int x0, x1, y0, y1;  // inclusive; empty when x0 > x1 or y0 > y1
