@@ -117,6 +117,18 @@ inline double radial_slope(const std::array<double, kDistortionSlots>& k, double
 // Number of radii at which inside_lens_fold samples the radial slope.
 inline constexpr int kFoldSamples = 32;
 
+// Whether the radial slope is positive at every normalised radius^2 in [0, r2_max]: the
+// slope's numerator and denominator, polynomials in r^2, are checked on a grid, each
+// above the most it can change within half a grid step there. False means a fold, a pole,
+// or bounds too loose to prove it (a slope within ~1e-3 of zero). camera_model.cc.
+bool radial_slope_proven_positive(const std::array<double, kDistortionSlots>& k, double r2_max);
+
+// Whether radius2 is within a range already proven (radial_slope_proven_positive) free of
+// folds for this lens, proving one up to twice radius2 when it is not. Remembers the
+// last few lenses per thread, so a fit projecting many points with one camera checks each
+// with a comparison instead of kFoldSamples slope evaluations. camera_model.cc.
+bool within_proven_unfolded(const std::array<double, kDistortionSlots>& k, double radius2);
+
 // Whether a normalised radius^2 lies on the lens's physical branch: the radial map
 // r -> r R(r^2) still increasing at kFoldSamples radii evenly spaced up to r (and at r).
 // Past the first fold the model sends rays back over the image (a real lens does not
@@ -129,6 +141,7 @@ bool inside_lens_fold(const std::array<T, kDistortionSlots>& distortion, const T
   if (!(r2 >= 0.0)) return false;  // not a number
   std::array<double, kDistortionSlots> k;
   for (int i = 0; i < kDistortionSlots; ++i) k[i] = scalar_part(distortion[i]);
+  if (within_proven_unfolded(k, r2)) return true;  // then every sample below is positive
   const double r = std::sqrt(r2);
   for (int sample = 1; sample <= kFoldSamples; ++sample) {
     const double radius = r * sample / kFoldSamples;

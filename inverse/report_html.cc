@@ -6,6 +6,8 @@
 #include <iterator>
 #include <limits>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "forward/markup_text.h"
 
@@ -591,48 +593,47 @@ std::string laser_tilts_line(const ReconstructResult& result) {
   return line.empty() ? line : line + "\n";
 }
 
-// The facets resting on fewer than kFewTraces matched traces, the first eight in the
-// stone's facet order
-// ("few traces (< 3, a wrong match would go unseen): upper_girdle_2 0, star_5 2").
-std::string few_traces_line(const ReconstructResult& result) {
-  constexpr int kListed = 8;
-  std::string line;
-  int few = 0;
-  for (const FacetDeviation& d : result.deviations) {
-    if (d.matched_traces >= kFewTraces) continue;
-    if (++few > kListed) continue;
-    line += (line.empty() ? "few traces (< " + std::to_string(kFewTraces) +
-                                ", a wrong match would go unseen): "
-                          : ", ") +
-            plain(d.name) + " " + std::to_string(d.matched_traces);
-  }
-  if (few > kListed) line += " and " + std::to_string(few - kListed) + " more";
-  return line.empty() ? line : line + "\n";
+// "prefix: a, b, c" with the first eight items and "and N more" for the rest, ended by a
+// newline; empty for no items (the summary then has no such line).
+std::string listed_line(const std::string& prefix, const std::vector<std::string>& items) {
+  constexpr std::size_t kListed = 8;
+  if (items.empty()) return "";
+  std::string line = prefix;
+  for (std::size_t i = 0; i < std::min(items.size(), kListed); ++i)
+    line += (i == 0 ? "" : ", ") + items[i];
+  if (items.size() > kListed) line += " and " + std::to_string(items.size() - kListed) + " more";
+  return line + "\n";
 }
 
-// The facet normals held at the CAD because the photos do not determine them, the first
-// eight in the stone's facet order ("normals held at the CAD (not determined by the photos;
-// photos of the stone turned on its seat may determine them): upper_girdle_2,
-// upper_girdle_7"). On a brilliant 0.4 deg off, one photo leaves 2-4 upper girdle facets so,
-// three photos none (docs/reconstruction.md).
+// The facets resting on fewer than kFewTraces matched traces, in the stone's facet order
+// ("few traces (< 3, a wrong match would go unseen): upper_girdle_2 0, star_5 2").
+std::string few_traces_line(const ReconstructResult& result) {
+  std::vector<std::string> few;
+  for (const FacetDeviation& d : result.deviations)
+    if (d.matched_traces < kFewTraces)
+      few.push_back(plain(d.name) + " " + std::to_string(d.matched_traces));
+  return listed_line(
+      "few traces (< " + std::to_string(kFewTraces) + ", a wrong match would go unseen): ", few);
+}
+
+// The facet normals held at the CAD because the photos do not determine them, in the
+// stone's facet order ("normals held at the CAD (not determined by the photos; photos of
+// the stone turned on its seat may determine them): upper_girdle_2, upper_girdle_7"). On a
+// brilliant 0.4 deg off, one photo leaves 2-4 upper girdle facets so, three photos none
+// (docs/reconstruction.md).
 std::string held_normals_line(const ReconstructResult& result) {
-  constexpr int kListed = 8;
   const std::string suffix = ".slope_dev_deg";
-  std::string line;
-  int held = 0;
+  std::vector<std::string> held;
   for (const FittedParameter& p : result.parameters) {
     const bool is_slope = p.name.size() > suffix.size() &&
                           p.name.compare(p.name.size() - suffix.size(), suffix.size(), suffix) == 0;
-    if (p.determined || !is_slope) continue;
-    if (++held > kListed) continue;
-    line += (line.empty() ? std::string("normals held at the CAD (not determined by the photos; "
-                                        "photos of the stone turned on its seat may determine "
-                                        "them): ")
-                          : std::string(", ")) +
-            plain(p.name.substr(0, p.name.size() - suffix.size()));
+    if (!p.determined && is_slope)
+      held.push_back(plain(p.name.substr(0, p.name.size() - suffix.size())));
   }
-  if (held > kListed) line += " and " + std::to_string(held - kListed) + " more";
-  return line.empty() ? line : line + "\n";
+  return listed_line(
+      "normals held at the CAD (not determined by the photos; photos of the "
+      "stone turned on its seat may determine them): ",
+      held);
 }
 
 }  // namespace

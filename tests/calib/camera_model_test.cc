@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <opencv2/calib3d.hpp>
@@ -235,6 +237,65 @@ TEST(CameraModelTest, UndistortionJetDerivativesAreTheInverseJacobian) {
         EXPECT_NEAR(recovered[row].v[col], expected(row, col), 1e-12) << lens.name;
       }
     }
+  }
+}
+
+// The radial map of k1 = -0.5 alone: slope 1 - 1.5 r^2, zero at r^2 = 2/3 (closed form).
+TEST(LensFoldTest, ProofOfNoFoldReachesTheClosedFormFold) {
+  std::array<double, kDistortionSlots> k{};
+  k[0] = -0.5;
+  EXPECT_TRUE(radial_slope_proven_positive(k, 0.0));
+  EXPECT_TRUE(radial_slope_proven_positive(k, 0.6));
+  EXPECT_TRUE(radial_slope_proven_positive(k, 0.66));  // slope 0.01 at the end
+  EXPECT_FALSE(radial_slope_proven_positive(k, 2.0 / 3.0 + 1e-9));
+  EXPECT_FALSE(radial_slope_proven_positive(k, 5.0));
+  EXPECT_FALSE(radial_slope_proven_positive(k, NAN));
+  EXPECT_FALSE(radial_slope_proven_positive(k, INFINITY));
+  // A pole: R = 1 / (1 - r^2) rises on both sides of r = 1, but the map is not one branch.
+  std::array<double, kDistortionSlots> pole{};
+  pole[5] = -1.0;
+  EXPECT_TRUE(radial_slope_proven_positive(pole, 0.9));
+  EXPECT_FALSE(radial_slope_proven_positive(pole, 1.1));
+}
+
+TEST(LensFoldTest, ProofNeverPassesAFoldTheBruteForceScanFinds) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> k1(-0.6, 0.1), k2(-0.1, 0.2), k3(-0.05, 0.05),
+      k456(-0.1, 0.3), r2_max(0.0, 4.0);
+  int proven = 0, clear_of_fold = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::vector<double> d = {k1(rng), k2(rng),   0,         0,
+                                   k3(rng), k456(rng), k456(rng), k456(rng)};
+    std::array<double, kDistortionSlots> k{};
+    std::copy(d.begin(), d.end(), k.begin());
+    const double b = r2_max(rng);
+    const double fold = fold_radius(d);  // scan step 1e-4
+    if (radial_slope_proven_positive(k, b)) {
+      ++proven;
+      EXPECT_GT(fold, std::sqrt(b) - 1e-4) << trial;
+    }
+    clear_of_fold += fold > 1.2 * std::sqrt(b) && fold < 10.0;
+  }
+  // Not vacuous: most lenses well inside their fold get proven.
+  EXPECT_GE(proven, clear_of_fold * 9 / 10);
+  EXPECT_GT(clear_of_fold, 50);
+}
+
+TEST(LensFoldTest, InsideLensFoldAgreesWithTheScanForEachOfSeveralLenses) {
+  // More lenses than the per-thread memo holds, visited in turn, so remembered proofs are
+  // evicted and looked up again; each answer must be the lens's own.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> k1(-0.6, 0.05), k2(-0.05, 0.15), unit(0.0, 1.0);
+  std::vector<std::vector<double>> lens_distortions;
+  for (int i = 0; i < 7; ++i) lens_distortions.push_back({k1(rng), k2(rng), 0, 0, 0});
+  for (int pass = 0; pass < 300; ++pass) {
+    const std::vector<double>& d = lens_distortions[pass % lens_distortions.size()];
+    std::array<double, kDistortionSlots> k{};
+    std::copy(d.begin(), d.end(), k.begin());
+    const double fold = fold_radius(d);
+    const double r = fold * (unit(rng) < 0.5 ? 0.3 + 0.69 * unit(rng) : 1.01 + unit(rng));
+    if (fold >= 10.0) continue;  // no fold within the scan
+    EXPECT_EQ(inside_lens_fold(k, r * r), r < fold) << pass << " r " << r << " fold " << fold;
   }
 }
 
