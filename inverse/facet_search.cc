@@ -28,6 +28,7 @@ struct PhotoBeams {
 struct Score {
   int explained = 0;
   double sum_squares_px2 = 0.0;
+  double rms_px() const { return explained > 0 ? std::sqrt(sum_squares_px2 / explained) : 0.0; }
   bool better_than(const Score& o) const {
     return explained > o.explained ||
            (explained == o.explained && sum_squares_px2 < o.sum_squares_px2);
@@ -153,11 +154,17 @@ std::optional<FacetSearchResult> search_facet_normal(
     }
   }
 
-  if (best.score.explained < options.min_explained || best.score.explained <= before.explained)
-    return std::nullopt;
+  const bool more =
+      best.score.explained >= options.min_explained && best.score.explained > before.explained;
+  const bool closer = best.score.explained >= 2 && best.score.explained == before.explained &&
+                      before.sum_squares_px2 - best.score.sum_squares_px2 > options.closer_by_px2;
+  if (!more && !closer) return std::nullopt;
   const Eigen::Vector3d normal = normal_at(best.u, best.v);
-  return FacetSearchResult{
-      {normal.x(), normal.y(), normal.z()}, best.score.explained, before.explained};
+  return FacetSearchResult{{normal.x(), normal.y(), normal.z()},
+                           best.score.explained,
+                           before.explained,
+                           best.score.rms_px(),
+                           before.rms_px()};
 }
 
 std::vector<int> traces_per_facet(const std::vector<MatchedTrace>& matched, std::size_t facets) {
@@ -188,7 +195,8 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
                                             const std::vector<MatchedTrace>& matched,
                                             const std::vector<std::vector<PredictedBeam>>& beams) {
   // Fewer than four: a facet with two or three matched traces may have them wrong (the
-  // search moves it only if more of its beams then land, at least three within 1 px).
+  // search moves it only if more of its beams then land, at least three within 1 px, or
+  // as many much closer: FacetSearchOptions).
   constexpr int kSeenTraces = 4;
   // A locked facet: its matched share below half the median facet's. Facets with fewer
   // predicted beams than kShareMinBeams have too few for a share to mean anything.

@@ -38,17 +38,30 @@ struct FacetSearchOptions {
   double fine_step_deg = 0.01;  // around each coarse candidate, +- one coarse step
   double fine_landing_px = 1.0;
   int min_explained = 3;  // at the fine radius; fewer: no evidence, keep the current normal
+  // Or as many beams as at the current normal, two at least, landing closer: the sum of
+  // their squared distances smaller by this, in px^2 (9 sigma^2 at the fit's 0.3 px floor
+  // of a centroid's sigma, ReconstructOptions::min_sigma_px). Two detections of a facet
+  // held by its beams of a wrong path ~0.8 px off (a brilliant's upper girdle facet seen
+  // in two of three photos, docs/reconstruction.md) then go to the normal whose beams land
+  // on them to ~0.1 px. By chance, two given beams land within 0.38 px of free detections
+  // (a sum of squares below 0.29 px^2, what 1.1 px^2 must reach) with p ~ 2e-6; over a
+  // facet's ~100 pairs of beams and the fine grids' correlated normals, the brilliant
+  // fits of docs/reconstruction.md are the check.
+  double closer_by_px2 = 0.81;
 };
 
 struct FacetSearchResult {
   std::array<double, 3> normal_in_stone{};
   int explained = 0;         // beams landing on free detections at that normal
   int explained_before = 0;  // at the current normal
+  double rms_px = 0.0;       // of the explained beams' distances to their detections
+  double rms_before_px = 0.0;
 };
 
 // beams: per photo, the prediction at `parameters`; free_detections: per photo, the
 // indices of the detections no beam avoiding `facet` is matched to. nullopt when no normal
-// explains at least min_explained detections, or none explains more than the current one.
+// explains at least min_explained detections and more than the current one, nor as many
+// (two or more) closer by closer_by_px2.
 std::optional<FacetSearchResult> search_facet_normal(
     const forward::Stone& cad, const FitParameters& parameters, int facet,
     const std::vector<PhotoObservation>& photos,

@@ -351,10 +351,11 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
     ++moved;
     char line[240];
     std::snprintf(line, sizeof line,
-                  "facet %s (%s): searched, its beams now land on %d free detections (%d before)",
+                  "facet %s (%s): searched, its beams now land on %d free detections, %.2f px "
+                  "rms (%d before, %.2f px rms)",
                   cad.facets[s.facet].name.c_str(),
                   s.unseen ? "too few matched traces" : "locked onto wrong traces",
-                  found->explained, found->explained_before);
+                  found->explained, found->rms_px, found->explained_before, found->rms_before_px);
     progress(line);
   }
   return moved;
@@ -396,6 +397,8 @@ RoundMatches run_passes(const PassContext& c, int round,
   const ReconstructOptions& o = *c.options;
   const double final_gate_px = o.gate_schedule_px.back();
   RoundMatches matches;
+  double previous_gate_px = -1.0;
+  std::vector<MatchedTrace> previous_matched;
   for (int pass = 0; pass < o.passes_per_round; ++pass) {
     if (pass > 0) refresh_pixels(*c.cad, state->parameters, *c.photos, &beams);
     const double gate_px = std::max(final_gate_px, first.gate_px * std::pow(0.6, pass));
@@ -407,6 +410,12 @@ RoundMatches run_passes(const PassContext& c, int round,
     if (matches.matched.empty())
       throw InputError("reconstruct: no predicted trace matches a detected one within " +
                        std::to_string(gate_px) + " px: is the rig or the stone the right one?");
+    // The last pass's matches again, with its gate: its fit solved this very problem and
+    // ended where this one would start, so the remaining passes would repeat it (on a
+    // brilliant, a third of all passes once the gate is at its last value).
+    if (gate_px == previous_gate_px && same_matches(matches.matched, previous_matched)) break;
+    previous_gate_px = gate_px;
+    previous_matched = matches.matched;
     const FitParameters start = state->parameters;
     const std::vector<double> start_coarse = state->coarse_values;
     const std::vector<double> start_cut = state->cut_values;

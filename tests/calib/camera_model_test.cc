@@ -262,7 +262,7 @@ TEST(LensFoldTest, ProofNeverPassesAFoldTheBruteForceScanFinds) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> k1(-0.6, 0.1), k2(-0.1, 0.2), k3(-0.05, 0.05),
       k456(-0.1, 0.3), r2_max(0.0, 4.0);
-  int proven = 0, clear_of_fold = 0;
+  int proven_clear = 0, clear_of_fold = 0;
   for (int trial = 0; trial < 400; ++trial) {
     const std::vector<double> d = {k1(rng), k2(rng),   0,         0,
                                    k3(rng), k456(rng), k456(rng), k456(rng)};
@@ -270,14 +270,15 @@ TEST(LensFoldTest, ProofNeverPassesAFoldTheBruteForceScanFinds) {
     std::copy(d.begin(), d.end(), k.begin());
     const double b = r2_max(rng);
     const double fold = fold_radius(d);  // scan step 1e-4
+    const bool clear = fold > 1.2 * std::sqrt(b) && fold < 10.0;
+    clear_of_fold += clear;
     if (radial_slope_proven_positive(k, b)) {
-      ++proven;
+      proven_clear += clear;
       EXPECT_GT(fold, std::sqrt(b) - 1e-4) << trial;
     }
-    clear_of_fold += fold > 1.2 * std::sqrt(b) && fold < 10.0;
   }
-  // Not vacuous: most lenses well inside their fold get proven.
-  EXPECT_GE(proven, clear_of_fold * 9 / 10);
+  // Not vacuous: most ranges ending well inside their lens's fold are proven.
+  EXPECT_GE(proven_clear, clear_of_fold * 9 / 10);
   EXPECT_GT(clear_of_fold, 50);
 }
 

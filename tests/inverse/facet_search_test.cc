@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 #include <set>
 #include <string>
@@ -103,6 +104,68 @@ int facet_named(const forward::Stone& stone, const std::string& name) {
 
 bool meets(const PredictedBeam& beam, int facet) {
   return std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end();
+}
+
+// Crown facet 1 of a chaton 0.6 deg off: two of its beams whose true traces are detected
+// land > 5 px from them, and two other of its beams land held_off_px from two detections.
+// The normal at which the beams of the traces' own paths land on them (to the 0.01 deg
+// fine grid) explains no more, and is taken when it is closer by more than closer_by_px2
+// (0.81 px^2): from 0.75 px off (1.125 px^2 in sum), not from 0.4 px (0.32 px^2 in sum,
+// less than the margin whatever the other normal reaches). One photo.
+TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
+  const calib::Rig rig = testing::lab_rig();
+  const forward::Stone truth = testing::chaton_8mm();
+  const PredictionOptions prediction;
+  const std::vector<PredictedBeam> true_beams =
+      predict_traces(truth, rig.stone_pose, rig, prediction);
+  const int facet = facet_named(truth, "crown_1");
+  ASSERT_GE(facet, 0);
+  const std::size_t f = static_cast<std::size_t>(facet);
+  FitParameters off = initial_parameters(truth, 1);
+  const Eigen::Vector3d true_normal = truth.facets[f].normal_in_stone;
+  const Eigen::Vector3d turned =
+      Eigen::AngleAxisd(0.6 * M_PI / 180.0, true_normal.unitOrthogonal()) * true_normal;
+  off.normals_in_stone[f] = {turned.x(), turned.y(), turned.z()};
+  const std::vector<std::vector<PredictedBeam>> beams = {
+      predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction)};
+  std::vector<Eigen::Vector2d> true_traces_px, held_px;
+  for (const PredictedBeam& b : beams[0]) {
+    if (!meets(b, facet)) continue;
+    const auto same = std::find_if(
+        true_beams.begin(), true_beams.end(),
+        [&](const PredictedBeam& t) { return t.path == b.path && t.events == b.events; });
+    if (same != true_beams.end() && (same->pixel - b.pixel).norm() > 5.0 &&
+        true_traces_px.size() < 2)
+      true_traces_px.push_back(same->pixel);
+    else if (held_px.size() < 2)
+      held_px.push_back(b.pixel);
+  }
+  ASSERT_EQ(true_traces_px.size(), 2u);
+  ASSERT_EQ(held_px.size(), 2u);
+  auto search = [&](double held_off_px) {
+    PhotoObservation photo;
+    photo.rig = rig;
+    auto detect = [&](const Eigen::Vector2d& px) {
+      DetectedTrace d;
+      d.pixel = px;
+      photo.detected.push_back(d);
+    };
+    for (const Eigen::Vector2d& px : true_traces_px) detect(px);
+    for (const Eigen::Vector2d& px : held_px) detect(px + Eigen::Vector2d(0.0, held_off_px));
+    return search_facet_normal(truth, off, facet, {photo}, beams, {{0, 1, 2, 3}},
+                               FacetSearchOptions{});
+  };
+  const std::optional<FacetSearchResult> found = search(0.75);
+  ASSERT_TRUE(found.has_value()) << truth.facets[f].name;
+  EXPECT_EQ(found->explained, 2);
+  EXPECT_EQ(found->explained_before, 2);
+  EXPECT_NEAR(found->rms_before_px, 0.75, 0.01);
+  // Closer by the margin: a sum of squares below 2 (0.75 px)^2 - 0.81 px^2.
+  EXPECT_LT(found->rms_px, std::sqrt((2 * 0.75 * 0.75 - FacetSearchOptions{}.closer_by_px2) / 2));
+  const Eigen::Vector3d n(found->normal_in_stone[0], found->normal_in_stone[1],
+                          found->normal_in_stone[2]);
+  EXPECT_LT(testing::angle_deg(n, true_normal), 0.015);  // the 0.01 deg grid, diagonally
+  EXPECT_FALSE(search(0.4).has_value());
 }
 
 // Two wrong facets of a brilliant holding each other's traces, as the fit left lower

@@ -31,7 +31,24 @@ TEST(ReconstructReleaseOnly, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTrace
   const testing::SyntheticPhoto photo =
       testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 5);
   ReconstructOptions options;
+  std::vector<std::string> progress;
+  options.progress = [&progress](const std::string& line) { progress.push_back(line); };
   const ReconstructResult fit = reconstruct(cad, {photo.observation}, options);
+  // No pass repeats the one before it (the same round and gate, the same matches: its fit
+  // would start where the last one ended); its line would repeat the counts and the rms.
+  std::string last_pass;
+  for (const std::string& line : progress) {
+    if (line.rfind("round ", 0) != 0) continue;
+    const std::size_t gate = line.find(" gate "), flux = line.find(", flux weight"),
+                      matched = line.find(", matched "), fit_end = line.find(" before the fit");
+    ASSERT_TRUE(gate != std::string::npos && flux != std::string::npos &&
+                matched != std::string::npos && fit_end != std::string::npos)
+        << line;
+    const std::string pass = line.substr(0, line.find('.')) + line.substr(gate, flux - gate) +
+                             line.substr(matched, fit_end - matched);
+    EXPECT_NE(pass, last_pass) << line;
+    last_pass = pass;
+  }
   // Most true traces are found again; a few stay unmatched where a spurious spot or a
   // neighbour sits closer than the final gate allows to decide.
   EXPECT_GT(fit.matched, 0.6 * photo.true_traces);
