@@ -106,6 +106,17 @@ bool meets(const PredictedBeam& beam, int facet) {
   return std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end();
 }
 
+// The stone's own parameters with one facet's normal turned by 0.6 deg (about an axis
+// across it), as a fit left off by a wrong first match.
+FitParameters with_facet_turned(const forward::Stone& stone, int facet) {
+  FitParameters off = initial_parameters(stone, 1);
+  const Eigen::Vector3d normal = stone.facets[static_cast<std::size_t>(facet)].normal_in_stone;
+  const Eigen::Vector3d turned =
+      Eigen::AngleAxisd(0.6 * M_PI / 180.0, normal.unitOrthogonal()) * normal;
+  off.normals_in_stone[static_cast<std::size_t>(facet)] = {turned.x(), turned.y(), turned.z()};
+  return off;
+}
+
 // Crown facet 1 of a chaton 0.6 deg off: two of its beams whose true traces are detected
 // land > 5 px from them, and two other of its beams land held_off_px from two detections.
 // The normal at which the beams of the traces' own paths land on them (to the 0.01 deg
@@ -121,11 +132,8 @@ TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
   const int facet = facet_named(truth, "crown_1");
   ASSERT_GE(facet, 0);
   const std::size_t f = static_cast<std::size_t>(facet);
-  FitParameters off = initial_parameters(truth, 1);
+  const FitParameters off = with_facet_turned(truth, facet);
   const Eigen::Vector3d true_normal = truth.facets[f].normal_in_stone;
-  const Eigen::Vector3d turned =
-      Eigen::AngleAxisd(0.6 * M_PI / 180.0, true_normal.unitOrthogonal()) * true_normal;
-  off.normals_in_stone[f] = {turned.x(), turned.y(), turned.z()};
   const std::vector<std::vector<PredictedBeam>> beams = {
       predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction)};
   std::vector<Eigen::Vector2d> true_traces_px, held_px;
@@ -193,11 +201,8 @@ TEST(FacetSearchReleaseOnly, TwoLockedFacetsAreSearchedAgainstEachOthersTraces) 
     photo.detected.push_back(d);
   }
 
-  FitParameters off = initial_parameters(truth, 1);
+  const FitParameters off = with_facet_turned(truth, lg11);
   const Eigen::Vector3d true_normal = truth.facets[lg11].normal_in_stone;
-  const Eigen::Vector3d turned =
-      Eigen::AngleAxisd(0.6 * M_PI / 180.0, true_normal.unitOrthogonal()) * true_normal;
-  off.normals_in_stone[lg11] = {turned.x(), turned.y(), turned.z()};
   const std::vector<std::vector<PredictedBeam>> beams = {
       predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction)};
   const auto owner = std::find_if(beams[0].begin(), beams[0].end(), [&](const PredictedBeam& b) {
