@@ -1,8 +1,9 @@
 include(GoogleTest)
 
-# One test binary per library folder; each *_test.cc in the folder joins it.
+# One test binary per library folder; each *_test.cc in the folder joins it, with the
+# folder's other .cc files (references the tests share, e.g. forward/exact_polygons.cc).
 function(facetlab_test_binary folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
   if(NOT sources)
     return()
   endif()
@@ -13,6 +14,10 @@ function(facetlab_test_binary folder)
     FACETLAB_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     FACETLAB_CLI="$<TARGET_FILE:facetlab>")
   facetlab_project_target(facetlab_${folder}_tests)
+  # The tests' own code is compiled at -O1 in every build type (the libraries they test keep
+  # theirs, -O3 in Release): their loops are small next to the libraries', and at -O3 they
+  # compiled 25-30 % longer, in the largest share of scripts/test's time.
+  target_compile_options(facetlab_${folder}_tests PRIVATE -O1)
   gtest_discover_tests(facetlab_${folder}_tests DISCOVERY_TIMEOUT 60
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endfunction()

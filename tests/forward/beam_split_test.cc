@@ -2,15 +2,6 @@
 
 #include <gtest/gtest.h>
 
-// Reference for areas: CGAL's convex hull and Boolean set operations on an exact rational
-// kernel (no interval filter, so no dependence on the FPU rounding mode).
-#include <CGAL/Boolean_set_operations_2.h>
-#include <CGAL/Exact_rational.h>
-#include <CGAL/Polygon_2.h>
-#include <CGAL/Polygon_with_holes_2.h>
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/convex_hull_2.h>
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -22,9 +13,15 @@
 #include <sstream>
 
 #include "forward/error.h"
+// Reference for areas: CGAL, exactly (tests/forward/exact_polygons.h).
+#include "tests/forward/exact_polygons.h"
 
 namespace facetlab::forward {
 namespace {
+
+using test::exact_area;
+using test::exact_convex_hull;
+using test::exact_intersection_area;
 
 // Worst errors go into the test XML (--gtest_output=xml) in full precision.
 std::string scientific(double value) {
@@ -33,34 +30,15 @@ std::string scientific(double value) {
   return out.str();
 }
 
-using Kernel = CGAL::Simple_cartesian<CGAL::Exact_rational>;
-using ExactPolygon = CGAL::Polygon_2<Kernel>;
-using ExactPolygonWithHoles = CGAL::Polygon_with_holes_2<Kernel>;
-
-ExactPolygon exact_polygon(const std::vector<Eigen::Vector2d>& vertices) {
-  ExactPolygon out;
-  for (const auto& v : vertices) out.push_back(Kernel::Point_2(v.x(), v.y()));
-  return out;
-}
-
-double exact_intersection_area(const ExactPolygon& a, const ExactPolygon& b) {
-  std::vector<ExactPolygonWithHoles> pieces;
-  CGAL::intersection(a, b, std::back_inserter(pieces));
-  CGAL::Exact_rational total = 0;
-  for (const auto& piece : pieces) total += piece.outer_boundary().area();
-  return CGAL::to_double(total);
-}
-
 // The silhouette computed independently of the split: the exact convex hull of all stone
 // vertices projected along d (projection written out here, not the library's).
-ExactPolygon silhouette(const StoneGeometry& geometry, const Beam& beam) {
-  std::vector<Kernel::Point_2> points, hull;
+std::vector<Eigen::Vector2d> silhouette(const StoneGeometry& geometry, const Beam& beam) {
+  std::vector<Eigen::Vector2d> points;
   for (const auto& v : geometry.vertices_in_stone) {
     const Eigen::Vector3d r = v - beam.origin_in_stone;
     points.emplace_back(r.dot(beam.u_in_stone), r.dot(beam.w_in_stone));
   }
-  CGAL::convex_hull_2(points.begin(), points.end(), std::back_inserter(hull));
-  return ExactPolygon(hull.begin(), hull.end());
+  return exact_convex_hull(points);
 }
 
 Facet facet(const std::string& name, const Eigen::Vector3d& normal, double distance_mm) {
@@ -483,8 +461,7 @@ TEST(BeamSplitOctahedron, BeamSideThroughTheApex) {
   for (const auto& v : rectangle(0, 0.8, -0.4, 0.4)) rotated.push_back(turn * v);
   const Beam tilted = framed_beam(d, {1, 0, 0}, {0, 0, 5}, rotated);
   const BeamSplit tilted_split = split_beam_from_outside(octa.faces, tilted);
-  const double inside =
-      exact_intersection_area(exact_polygon(rotated), silhouette(octa.geometry, tilted));
+  const double inside = exact_intersection_area(rotated, silhouette(octa.geometry, tilted));
   EXPECT_NEAR(total_piece_area(tilted_split) + tilted_split.sliver_area_mm2, inside, 1e-15);
   EXPECT_NEAR(tilted_split.missed_area_mm2, 0.64 - inside, 1e-15);
   std::mt19937_64 rng(9);
@@ -542,8 +519,8 @@ TEST(BeamSplitRandom, AreasMatchTheIndependentSilhouette) {
                  : random_convex(rng, Eigen::Vector2d(offset(rng), offset(rng)), 0.8);
       const Beam beam = make_beam(d, -5.0 * d, labelled_polygon(section));
       const BeamSplit split = split_beam_from_outside(stone.faces, beam);
-      const ExactPolygon hull = silhouette(stone.geometry, beam);
-      const double hull_area = CGAL::to_double(hull.area());
+      const std::vector<Eigen::Vector2d> hull = silhouette(stone.geometry, beam);
+      const double hull_area = exact_area(hull);
 
       // The projected front facets tile the silhouette: their areas add up to the hull's,
       // each equal to facet area x |n . d| (projection of a plane figure).
@@ -565,7 +542,7 @@ TEST(BeamSplitRandom, AreasMatchTheIndependentSilhouette) {
 
       // Pieces + slivers = beam inside the silhouette, computed exactly by CGAL.
       const double beam_area = area(beam.cross_section_mm);
-      const double on_stone = exact_intersection_area(exact_polygon(section), hull);
+      const double on_stone = exact_intersection_area(section, hull);
       EXPECT_DOUBLE_EQ(split.beam_area_mm2, beam_area);
       EXPECT_NEAR(total_piece_area(split) + split.sliver_area_mm2, on_stone, 1e-12 * beam_area);
       EXPECT_NEAR(split.missed_area_mm2, beam_area - on_stone, 1e-12 * beam_area);
@@ -595,14 +572,13 @@ TEST(BeamSplitRandom, PiecesNeitherOverlapNorLeaveGaps) {
     double overlap = 0.0;
     for (size_t i = 0; i < split.pieces.size(); ++i) {
       for (size_t j = i + 1; j < split.pieces.size(); ++j) {
-        overlap +=
-            exact_intersection_area(exact_polygon(split.pieces[i].cross_section_mm.vertices),
-                                    exact_polygon(split.pieces[j].cross_section_mm.vertices));
+        overlap += exact_intersection_area(split.pieces[i].cross_section_mm.vertices,
+                                           split.pieces[j].cross_section_mm.vertices);
       }
     }
     EXPECT_LE(overlap, 1e-13 * split.beam_area_mm2) << "stone " << s;
     // Gaps: the pieces must cover the silhouette; with no overlap that is their area sum.
-    const double hull_area = CGAL::to_double(silhouette(stone.geometry, beam).area());
+    const double hull_area = exact_area(silhouette(stone.geometry, beam));
     EXPECT_NEAR(total_piece_area(split) + split.sliver_area_mm2, hull_area, 1e-12 * hull_area);
     EXPECT_GT(check_by_rays(stone, beam, split, false, 3000, rng), 500);
   }

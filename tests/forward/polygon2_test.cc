@@ -2,21 +2,15 @@
 
 #include <gtest/gtest.h>
 
-// Reference: CGAL's Boolean set operations on an exact rational kernel (no interval filter,
-// so no dependence on the FPU rounding mode that CGAL's filtered kernels need).
-#include <CGAL/Boolean_set_operations_2.h>
-#include <CGAL/Exact_rational.h>
-#include <CGAL/Polygon_2.h>
-#include <CGAL/Polygon_with_holes_2.h>
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/convex_hull_2.h>
-
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iterator>
 #include <random>
 #include <sstream>
+
+// Reference: CGAL, exactly (tests/forward/exact_polygons.h).
+#include "tests/forward/exact_polygons.h"
 
 namespace facetlab::forward {
 namespace {
@@ -28,26 +22,9 @@ std::string scientific(double value) {
   return out.str();
 }
 
-using Kernel = CGAL::Simple_cartesian<CGAL::Exact_rational>;
-using ExactPolygon = CGAL::Polygon_2<Kernel>;
-using ExactPolygonWithHoles = CGAL::Polygon_with_holes_2<Kernel>;
-
-ExactPolygon exact_polygon(const ConvexPolygon2& p) {
-  ExactPolygon out;
-  for (const auto& v : p.vertices) out.push_back(Kernel::Point_2(v.x(), v.y()));
-  return out;
-}
-
-// Exact area of a intersect b (the doubles are taken exactly as rationals).
+// Exact area of a intersect b, by CGAL (tests/forward/exact_polygons.h).
 double exact_intersection_area(const ConvexPolygon2& a, const ConvexPolygon2& b) {
-  std::vector<ExactPolygonWithHoles> pieces;
-  CGAL::intersection(exact_polygon(a), exact_polygon(b), std::back_inserter(pieces));
-  CGAL::Exact_rational total = 0;
-  for (const auto& piece : pieces) {
-    total += piece.outer_boundary().area();
-    for (auto hole = piece.holes_begin(); hole != piece.holes_end(); ++hole) total += hole->area();
-  }
-  return CGAL::to_double(total);
+  return test::exact_intersection_area(a.vertices, b.vertices);
 }
 
 ConvexPolygon2 square(double low, double high) {
@@ -96,13 +73,14 @@ ConvexPolygon2 random_convex(std::mt19937_64& rng, double scale) {
 ConvexPolygon2 random_grid_convex(std::mt19937_64& rng) {
   std::uniform_int_distribution<int> coordinate(0, 6);
   for (;;) {
-    std::vector<Kernel::Point_2> points, hull;
-    for (int k = 0; k < 6; ++k) points.emplace_back(coordinate(rng), coordinate(rng));
-    CGAL::convex_hull_2(points.begin(), points.end(), std::back_inserter(hull));
+    std::vector<Eigen::Vector2d> points;
+    for (int k = 0; k < 6; ++k) {
+      const double x = coordinate(rng);
+      points.emplace_back(x, coordinate(rng));
+    }
+    const std::vector<Eigen::Vector2d> hull = test::exact_convex_hull(points);
     if (hull.size() < 3) continue;
-    std::vector<Eigen::Vector2d> v;
-    for (const auto& p : hull) v.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()));
-    return labelled_polygon(v);
+    return labelled_polygon(hull);
   }
 }
 
