@@ -53,34 +53,49 @@ bool advance_to_plane(const forward::Plane<T>& plane, Ray<T>* ray) {
   return true;
 }
 
+// One event of a path: the ray moves to the facet's plane (rig frame) and reflects ('R') or
+// refracts ('T') there; `inside` says whether it meets the facet from inside the stone. False
+// when the step is impossible: a refraction in total internal reflection, a crossing behind
+// the ray, or an unknown event.
+template <typename T>
+bool cross_facet(const forward::Plane<T>& plane_in_rig, char event, bool inside, const T& n_stone,
+                 Ray<T>* ray) {
+  if (!advance_to_plane(plane_in_rig, ray)) return false;
+  if (event == 'R') {
+    ray->direction_in_rig = forward::Reflect(ray->direction_in_rig, plane_in_rig.normal);
+    return true;
+  }
+  if (event != 'T') return false;
+  const T n_outside(1.0);
+  Vec3<T> transmitted;
+  const bool ok = inside ? forward::Refract(ray->direction_in_rig, plane_in_rig.normal, n_stone,
+                                            n_outside, &transmitted)
+                         : forward::Refract(ray->direction_in_rig, plane_in_rig.normal, n_outside,
+                                            n_stone, &transmitted);
+  if (!ok) return false;
+  ray->direction_in_rig = transmitted;
+  return true;
+}
+
+// Whether path/events describe a path over `facet_count` facets: one known facet per event.
+inline bool well_formed_path(const std::vector<int>& path, const std::string& events,
+                             std::size_t facet_count) {
+  if (path.empty() || path.size() != events.size()) return false;
+  for (int facet : path)
+    if (facet < 0 || facet >= static_cast<int>(facet_count)) return false;
+  return true;
+}
+
 // Follows the ray through path/events with the planes in the rig frame (indexed by facet).
 // On success the ray leaves the last facet: origin on it, direction the exit direction.
-// False when a step is impossible: a refraction in total internal reflection, a crossing
-// behind the ray, or a malformed event string.
+// False when a step is impossible (cross_facet) or the path is malformed.
 template <typename T>
 bool follow_path(const std::vector<forward::Plane<T>>& planes_in_rig, const std::vector<int>& path,
                  const std::string& events, const T& n_stone, Ray<T>* ray) {
-  if (path.empty() || path.size() != events.size()) return false;
-  const T n_outside(1.0);
+  if (!well_formed_path(path, events, planes_in_rig.size())) return false;
   for (std::size_t k = 0; k < path.size(); ++k) {
-    const int facet = path[k];
-    if (facet < 0 || facet >= static_cast<int>(planes_in_rig.size())) return false;
-    const forward::Plane<T>& plane = planes_in_rig[facet];
-    if (!advance_to_plane(plane, ray)) return false;
-    const bool inside = k > 0;  // the first event meets the stone from outside
-    if (events[k] == 'R') {
-      ray->direction_in_rig = forward::Reflect(ray->direction_in_rig, plane.normal);
-    } else if (events[k] == 'T') {
-      Vec3<T> transmitted;
-      const bool ok = inside ? forward::Refract(ray->direction_in_rig, plane.normal, n_stone,
-                                                n_outside, &transmitted)
-                             : forward::Refract(ray->direction_in_rig, plane.normal, n_outside,
-                                                n_stone, &transmitted);
-      if (!ok) return false;
-      ray->direction_in_rig = transmitted;
-    } else {
-      return false;
-    }
+    // The first event meets the stone from outside.
+    if (!cross_facet(planes_in_rig[path[k]], events[k], k > 0, n_stone, ray)) return false;
   }
   return true;
 }

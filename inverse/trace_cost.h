@@ -33,25 +33,30 @@
 namespace facetlab::inverse {
 
 // The pixel where the beam's central ray lands, plus the beam's correction (its energy
-// centroid's offset), for the facets of its path given as planes in the stone frame
-// (indexed by facet; only the path's entries are read), the photo's seat pose and its
-// laser tilt (the beam's start is on the nominal laser).
-template <typename T>
-bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
-                const PredictedBeam& beam, double n_stone,
-                const std::vector<forward::Plane<T>>& planes_in_stone, const T* seat_aa,
-                const T* seat_offset, const T* laser_tilt_rad, Eigen::Matrix<T, 2, 1>* pixel) {
+// centroid's offset), for the photo's seat pose and laser tilt (the beam's start is on the
+// nominal laser). plane_of_event(k) gives the plane, in the stone frame, of the facet the
+// beam meets at its k-th event; the path must be well formed (well_formed_path). Each plane
+// is carried to the rig frame as the ray reaches it, so nothing is allocated: this runs in
+// every evaluation of every trace's cost.
+template <typename T, typename PlaneOfEvent>
+bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
+                           const PredictedBeam& beam, double n_stone,
+                           const PlaneOfEvent& plane_of_event, const T* seat_aa,
+                           const T* seat_offset, const T* laser_tilt_rad,
+                           Eigen::Matrix<T, 2, 1>* pixel) {
   const Vec3<T> translation_mm = rig.stone_pose.rig_from_stone_translation_mm.cast<T>() +
                                  Vec3<T>(seat_offset[0], seat_offset[1], seat_offset[2]);
-  std::vector<forward::Plane<T>> planes(planes_in_stone.size());
-  for (int facet : beam.path) {
-    forward::Plane<T> seated;
-    seated.normal = base_rotation.cast<T>() * planes_in_stone[facet].normal;
-    seated.distance_mm = planes_in_stone[facet].distance_mm;
-    planes[facet] = plane_in_rig(seated, seat_aa, translation_mm);
-  }
+  const T n(n_stone);
   Ray<T> ray = tilted_start(rig.laser, beam, laser_tilt_rad);
-  if (!follow_path(planes, beam.path, beam.events, T(n_stone), &ray)) return false;
+  for (std::size_t k = 0; k < beam.path.size(); ++k) {
+    const forward::Plane<T> in_stone = plane_of_event(k);
+    forward::Plane<T> seated;
+    seated.normal = base_rotation.cast<T>() * in_stone.normal;
+    seated.distance_mm = in_stone.distance_mm;
+    // The first event meets the stone from outside.
+    if (!cross_facet(plane_in_rig(seated, seat_aa, translation_mm), beam.events[k], k > 0, n, &ray))
+      return false;
+  }
   Vec3<T> on_screen;
   if (!calib::screen_point_from_ray<T>(rig.screen, ray.origin_in_rig, ray.direction_in_rig,
                                        &on_screen))
@@ -60,6 +65,21 @@ bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
   (*pixel)[0] += beam.correction_px.x();
   (*pixel)[1] += beam.correction_px.y();
   return true;
+}
+
+// beam_pixel_along_path for facet planes in the stone frame indexed by facet (only the
+// path's entries are read). False for a malformed path.
+template <typename T>
+bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
+                const PredictedBeam& beam, double n_stone,
+                const std::vector<forward::Plane<T>>& planes_in_stone, const T* seat_aa,
+                const T* seat_offset, const T* laser_tilt_rad, Eigen::Matrix<T, 2, 1>* pixel) {
+  if (!well_formed_path(beam.path, beam.events, planes_in_stone.size())) return false;
+  const auto plane_of_event = [&](std::size_t k) -> const forward::Plane<T>& {
+    return planes_in_stone[beam.path[k]];
+  };
+  return beam_pixel_along_path(rig, base_rotation, beam, n_stone, plane_of_event, seat_aa,
+                               seat_offset, laser_tilt_rad, pixel);
 }
 
 class TracePositionCost {
@@ -73,11 +93,14 @@ class TracePositionCost {
         detected_px_(detected_px),
         sigma_px_(sigma_px),
         n_stone_(n_stone) {
+    if (beam.path.empty() || beam.path.size() != beam.events.size())
+      throw std::invalid_argument(
+          "TracePositionCost: a beam needs one event per facet of its path");
     for (int facet : beam.path) {
-      if (std::find(facets_.begin(), facets_.end(), facet) == facets_.end())
-        facets_.push_back(facet);
+      auto known = std::find(facets_.begin(), facets_.end(), facet);
+      if (known == facets_.end()) known = facets_.insert(facets_.end(), facet);
+      event_block_.push_back(static_cast<int>(known - facets_.begin()));
     }
-    max_facet_ = *std::max_element(facets_.begin(), facets_.end());
     for (const PredictedBeam::DistanceSlope& slope : beam.distance_slopes) {
       const auto on_path = std::find(facets_.begin(), facets_.end(), slope.facet);
       if (on_path != facets_.end()) {
@@ -105,16 +128,20 @@ class TracePositionCost {
   template <typename T>
   bool operator()(T const* const* parameters, T* residuals) const {
     using std::sqrt;
-    std::vector<forward::Plane<T>> planes(max_facet_ + 1);
-    for (std::size_t k = 0; k < facets_.size(); ++k) {
+    const auto plane_of_event = [&](std::size_t event) {
+      const int k = event_block_[event];
       const T* n = parameters[2 * k];
-      Vec3<T> normal_in_stone(n[0], n[1], n[2]);
-      planes[facets_[k]].normal = normal_in_stone / sqrt(normal_in_stone.squaredNorm());
-      planes[facets_[k]].distance_mm = parameters[2 * k + 1][0];
-    }
+      const Vec3<T> normal_in_stone(n[0], n[1], n[2]);
+      forward::Plane<T> plane;
+      plane.normal = normal_in_stone / sqrt(normal_in_stone.squaredNorm());
+      plane.distance_mm = parameters[2 * k + 1][0];
+      return plane;
+    };
     Eigen::Matrix<T, 2, 1> pixel;
-    if (!beam_pixel(*rig_, base_rotation_, beam_, n_stone_, planes, parameters[2 * facets_.size()],
-                    parameters[2 * facets_.size() + 1], parameters[2 * facets_.size() + 2], &pixel))
+    const std::size_t seat_block = 2 * facets_.size();
+    if (!beam_pixel_along_path(*rig_, base_rotation_, beam_, n_stone_, plane_of_event,
+                               parameters[seat_block], parameters[seat_block + 1],
+                               parameters[seat_block + 2], &pixel))
       return false;
     for (std::size_t k = 0; k < slope_block_.size(); ++k) {
       const PredictedBeam::DistanceSlope& slope = beam_.distance_slopes[k];
@@ -152,7 +179,7 @@ class TracePositionCost {
   double sigma_px_;
   double n_stone_;
   std::vector<int> facets_;
-  int max_facet_ = 0;
+  std::vector<int> event_block_;  // per event of the path, the index of its facet in facets_
   std::vector<int> extra_facets_;
   std::vector<int> slope_block_;  // per distance slope, the index of its distance block
 };

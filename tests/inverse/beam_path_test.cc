@@ -90,23 +90,32 @@ TEST(BeamPathReleaseOnly, PredictedPixelIsTheRenderedEnergyCentroid) {
   EXPECT_LT(worst_px, 0.01);
 }
 
+// The CAD chaton on the lab rig, its predicted beams and the fit parameters that made them.
+struct PredictedChaton {
+  calib::Rig rig = lab_rig();
+  forward::Stone stone = chaton_8mm();
+  std::vector<PredictedBeam> beams =
+      predict_traces(stone, rig.stone_pose, rig, test_prediction_options());
+  FitParameters parameters = initial_parameters(stone, 1);
+  double n_stone = stone.material.index_at(rig.laser.wavelength_nm);
+
+  // The beam's position cost with the detection at its predicted pixel.
+  TracePositionCost cost_at_prediction(const PredictedBeam& beam) const {
+    return TracePositionCost(&rig, seat_base_rotation(rig, 0.0), beam, beam.pixel, 0.1, n_stone);
+  }
+};
+
 // The cost at the parameters that made the prediction is the prediction itself: with the
 // detection placed at the predicted pixel the residual vanishes (the correction closes the
 // gap between the central ray and the energy centroid exactly).
 TEST(TracePositionCost, ResidualIsZeroAtThePredictionAndJacobiansMatchNumeric) {
-  const calib::Rig rig = lab_rig();
-  const forward::Stone stone = chaton_8mm();
-  const std::vector<PredictedBeam> beams =
-      predict_traces(stone, rig.stone_pose, rig, test_prediction_options());
-  FitParameters parameters = initial_parameters(stone, 1);
-  const double n_stone = stone.material.index_at(rig.laser.wavelength_nm);
+  PredictedChaton chaton;
   int checked = 0;
-  for (std::size_t b = 0; b < beams.size(); b += 7) {
-    const PredictedBeam& beam = beams[b];
-    const TracePositionCost cost(&rig, seat_base_rotation(rig, 0.0), beam, beam.pixel, 0.1,
-                                 n_stone);
+  for (std::size_t b = 0; b < chaton.beams.size(); b += 7) {
+    const PredictedBeam& beam = chaton.beams[b];
+    const TracePositionCost cost = chaton.cost_at_prediction(beam);
     std::unique_ptr<ceres::CostFunction> function(TracePositionCost::Create(cost));
-    const std::vector<double*> blocks = position_blocks(cost, blocks_of(&parameters), 0);
+    const std::vector<double*> blocks = position_blocks(cost, blocks_of(&chaton.parameters), 0);
     double residuals[2];
     ASSERT_TRUE(function->Evaluate(blocks.data(), residuals, nullptr));
     EXPECT_NEAR(residuals[0], 0.0, 1e-7) << beam.events;
@@ -144,6 +153,31 @@ TEST(TracePositionCost, ResidualIsZeroAtThePredictionAndJacobiansMatchNumeric) {
     ++checked;
   }
   EXPECT_GT(checked, 5);
+}
+
+// Every predicted beam, not a sample: the cost maps each event of a path to its facet's
+// blocks, and paths that meet one facet twice (internal reflections going round the stone)
+// must find that facet's one block both times. At the parameters of the prediction the
+// residual vanishes for each of them. A beam whose events do not fit its path is refused
+// when the cost is made, not when Ceres evaluates it.
+TEST(TracePositionCost, EveryPathEvenOneThatMeetsAFacetTwiceLandsOnItsPrediction) {
+  PredictedChaton chaton;
+  int meeting_a_facet_twice = 0;
+  for (const PredictedBeam& beam : chaton.beams) {
+    const TracePositionCost cost = chaton.cost_at_prediction(beam);
+    if (cost.facets().size() < beam.path.size()) ++meeting_a_facet_twice;
+    std::unique_ptr<ceres::CostFunction> function(TracePositionCost::Create(cost));
+    const std::vector<double*> blocks = position_blocks(cost, blocks_of(&chaton.parameters), 0);
+    double residuals[2];
+    ASSERT_TRUE(function->Evaluate(blocks.data(), residuals, nullptr)) << beam.events;
+    EXPECT_NEAR(residuals[0], 0.0, 1e-7) << beam.events;
+    EXPECT_NEAR(residuals[1], 0.0, 1e-7) << beam.events;
+  }
+  EXPECT_GT(meeting_a_facet_twice, 0);
+
+  PredictedBeam malformed = chaton.beams.front();
+  malformed.events.pop_back();
+  EXPECT_THROW(chaton.cost_at_prediction(malformed), std::invalid_argument);
 }
 
 // A wedge of n = 1.5: the ray enters the bottom z = -10 along +z (normal incidence) and

@@ -149,7 +149,7 @@ TEST(CutModel, CostIsTheFacetCostOnTheCutsPlanes) {
       moved[crown] = crown_deg;
       FitParameters p = parameters;
       set_facets_from_cut(model, moved, &p);
-      double px[2];
+      double px[2] = {0, 0};  // stays 0 if the trace fails, which fails the test
       EXPECT_TRUE(facet_cost(position_blocks(facet_cost, blocks_of(&p), 0).data(), px));
       return Eigen::Vector2d(px[0], px[1]);
     };
