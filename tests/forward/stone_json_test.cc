@@ -64,7 +64,8 @@ TEST(StoneJson, RoundTripIsBitExact) {
     f.distance_mm = std::exp(gauss(rng));
     s.facets.push_back(f);
   }
-  s.edges = EdgeRounding{0.0123, {{"f1", "f2", {0.0, {10.0, 20.0 / 3.0}}}, {"f3", "f4", {0.005, {}}}}};
+  s.edges =
+      EdgeRounding{0.0123, {{"f1", "f2", {0.0, {10.0, 20.0 / 3.0}}}, {"f3", "f4", {0.005, {}}}}};
   s.cut = CutSource{"chaton", {{"crown_angle_deg", 40.0 + 1.0 / 3.0}}};
 
   const std::string first = format_stone_json(s);
@@ -72,7 +73,8 @@ TEST(StoneJson, RoundTripIsBitExact) {
   EXPECT_EQ(format_stone_json(back), first);
   for (size_t i = 0; i < s.facets.size(); ++i) {
     EXPECT_EQ(std::memcmp(back.facets[i].normal_in_stone.data(), s.facets[i].normal_in_stone.data(),
-                          3 * sizeof(double)), 0);
+                          3 * sizeof(double)),
+              0);
     EXPECT_EQ(back.facets[i].distance_mm, s.facets[i].distance_mm);
   }
   EXPECT_EQ(back.material.absorption.table_per_mm[0], 0.1 / 3.0);
@@ -111,9 +113,11 @@ TEST(StoneJson, BadInputNamesFileAndPlace) {
       {"duplicate name", "\"name\": \"nx\"", "\"name\": \"px\"", "used twice"},
       {"negative absorption", "\"absorption_per_mm\": 0", "\"absorption_per_mm\": -1", "/material"},
       {"index below one", "\"refractive_index\": 1.5", "\"refractive_index\": 0.5", "/material"},
-      {"unknown model", "\"refractive_index\": 1.5", "\"refractive_index\": {\"model\": \"magic\"}", "unknown model"},
+      {"unknown model", "\"refractive_index\": 1.5", "\"refractive_index\": {\"model\": \"magic\"}",
+       "unknown model"},
       {"sellmeier pole", "\"refractive_index\": 1.5",
-       "\"refractive_index\": {\"model\": \"sellmeier\", \"B\": [1], \"C_um2\": [0.3]}", "outside 1..10"},
+       "\"refractive_index\": {\"model\": \"sellmeier\", \"B\": [1], \"C_um2\": [0.3]}",
+       "outside 1..10"},
       {"facets not a list", "\"facets\": [", "\"facets\": {\"a\": [", "line"},
   };
   for (const auto& c : cases) {
@@ -137,7 +141,11 @@ TEST(StoneFile, RejectsDirectoriesMissingFilesAndOpenStones) {
   EXPECT_THROW(read_stone_file(dir.string()), InputError);
   EXPECT_THROW(read_stone_file((dir / "missing.json").string()), InputError);
   std::string open = kCubeJson;
-  open.replace(open.find(",\n    {\"name\": \"nz\""), std::string(",\n    {\"name\": \"nz\", \"group\": \"culet\", \"normal\": [0, 0, -1], \"distance\": 1}").size(), "");
+  open.replace(open.find(",\n    {\"name\": \"nz\""),
+               std::string(",\n    {\"name\": \"nz\", \"group\": \"culet\", \"normal\": [0, 0, "
+                           "-1], \"distance\": 1}")
+                   .size(),
+               "");
   write_file_atomically((dir / "open.json").string(), open);
   try {
     read_stone_file((dir / "open.json").string());
