@@ -1,6 +1,8 @@
 #pragma once
 
-#include <nlohmann/json.hpp>
+// The declarations need only json's name: most files that read a rig (every fit's test)
+// use none of json, whose full header costs 2 s per compiled file.
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 
 #include "calib/rig.h"
