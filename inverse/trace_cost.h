@@ -51,7 +51,9 @@ bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_ro
   for (std::size_t k = 0; k < beam.path.size(); ++k) {
     const forward::Plane<T> in_stone = plane_of_event(k);
     forward::Plane<T> seated;
-    seated.normal = base_rotation.cast<T>() * in_stone.normal;
+    // A product of doubles and Jets (ceres/jet.h lets Eigen mix them): the rotation is a
+    // constant, so casting it to Jets would only multiply zero derivatives.
+    seated.normal = base_rotation * in_stone.normal;
     seated.distance_mm = in_stone.distance_mm;
     // The first event meets the stone from outside.
     if (!cross_facet(plane_in_rig(seated, seat_aa, translation_mm), beam.events[k], k > 0, n, &ray))
