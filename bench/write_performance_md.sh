@@ -1,36 +1,66 @@
 #!/usr/bin/env bash
-# Runs the benchmarks (Release build) and rewrites docs/performance.md with their tables.
-# Usage: bench/write_performance_md.sh   (after scripts/build)
+# Runs the benchmarks (Release build) and puts their new tables into docs/performance.md.
+# Each "## NAME_bench" section's first code block is replaced by that benchmark's output;
+# the prose around the tables (the dates at the top, "What the tables say", the note on
+# each run) is kept as it is, for whoever runs this to bring up to date by hand. A
+# benchmark without a section gets one at the end.
+# Usage: bench/write_performance_md.sh [REGEX]   (after scripts/build)
+#   REGEX picks the benchmark programs by name (default: all), e.g. 'tracer|render'.
+#   FACETLAB_BUILD_DIR (default build) is the build whose bin/*_bench run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=docs/performance.md
-tmp=$(mktemp)
-{
-  echo "# Performance"
-  echo
-  echo "Measured with Google Benchmark on $(nproc) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')),"
-  echo "Release build, one thread, on $(date -u +%Y-%m-%d). Regenerate with"
-  echo "\`bench/write_performance_md.sh\` after \`scripts/build\`."
-  for b in build/bin/*_bench; do
-    echo
-    echo "## $(basename "$b")"
-    echo
-    case "$(basename "$b")" in
-      reconstruct_bench)
-        # Its sweeps run one fit per row (Iterations(1)); docs/reconstruction.md reads them.
-        echo "inverse::reconstruct (issue 6): the demo photo (detection + fit), synthetic"
-        echo "detections, the speed/accuracy trade on the demo photo's detections, the basin (8"
-        echo "seeds per row), the round brilliant (one and two photos), the cut model and"
-        echo "cut+facets, a tilted laser with and without its tilt fitted; then the demo fit facet"
-        echo "by facet and the detector's centroid errors. docs/reconstruction.md explains the"
-        echo "numbers. This section alone: \`build/bin/reconstruct_bench\` (about 20 minutes)."
-        echo
-        ;;
-    esac
-    echo '```'
-    "$b" --benchmark_min_time=0.2 2>/dev/null | sed -n '/^Benchmark/,$p'
-    echo '```'
-  done
-} >"$tmp"
-mv "$tmp" "$out"
-echo "wrote $out"
+build_dir="${FACETLAB_BUILD_DIR:-build}"
+pick="${1:-.}"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+ran=0
+for b in "$build_dir"/bin/*_bench; do
+  [ -x "$b" ] || continue
+  name=$(basename "$b")
+  [[ "$name" =~ $pick ]] || continue
+  echo "running $name" >&2
+  "$b" --benchmark_min_time=0.2 2>/dev/null | sed -n '/^Benchmark/,$p' >"$work/$name"
+  ran=$((ran + 1))
+done
+if [ "$ran" -eq 0 ]; then
+  echo "write_performance_md.sh: no benchmark in $build_dir/bin matches '$pick' (run scripts/build)" >&2
+  exit 1
+fi
+
+# Copy the document, swapping the first code block of each section whose benchmark ran;
+# the sections found are listed in $work/found.
+awk -v dir="$work" '
+  /^## / {
+    section = substr($0, 4)
+    pending = (system("test -f \"" dir "/" section "\"") == 0)
+    if (pending) print section > (dir "/found")
+    print
+    next
+  }
+  skipping {
+    if ($0 ~ /^```/) { print; skipping = 0 }
+    next
+  }
+  pending && /^```/ {
+    print
+    file = dir "/" section
+    while ((getline line < file) > 0) print line
+    close(file)
+    pending = 0
+    skipping = 1
+    next
+  }
+  { print }
+' "$out" >"$work/performance.md"
+touch "$work/found"
+for table in "$work"/*_bench; do
+  name=$(basename "$table")
+  grep -qx "$name" "$work/found" && continue
+  # The backquotes are Markdown's code fence, not a command substitution.
+  # shellcheck disable=SC2016
+  printf '\n## %s\n\n```\n%s\n```\n' "$name" "$(cat "$table")" >>"$work/performance.md"
+done
+mv "$work/performance.md" "$out"
+echo "wrote the tables of $ran benchmark(s) into $out; bring its dates and prose up to date" >&2
