@@ -30,7 +30,10 @@ if [ "$ran" -eq 0 ]; then
 fi
 
 # Copy the document, swapping the first code block of each section whose benchmark ran;
-# the sections found are listed in $work/found.
+# the sections found are listed in $work/found. The copy is made next to the document, so
+# that the last step replaces it by a rename: never a half-written file.
+next="$out.new"
+trap 'rm -rf "$work" "$next"' EXIT
 awk -v dir="$work" '
   /^## / {
     section = substr($0, 4)
@@ -53,14 +56,14 @@ awk -v dir="$work" '
     next
   }
   { print }
-' "$out" >"$work/performance.md"
+' "$out" >"$next"
 touch "$work/found"
 for table in "$work"/*_bench; do
   name=$(basename "$table")
   grep -qx "$name" "$work/found" && continue
   # The backquotes are Markdown's code fence, not a command substitution.
   # shellcheck disable=SC2016
-  printf '\n## %s\n\n```\n%s\n```\n' "$name" "$(cat "$table")" >>"$work/performance.md"
+  printf '\n## %s\n\n```\n%s\n```\n' "$name" "$(cat "$table")" >>"$next"
 done
-mv "$work/performance.md" "$out"
+mv "$next" "$out"
 echo "wrote the tables of $ran benchmark(s) into $out; bring its dates and prose up to date" >&2

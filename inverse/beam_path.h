@@ -77,10 +77,15 @@ bool cross_facet(const forward::Plane<T>& plane_in_rig, char event, bool inside,
   return true;
 }
 
+// Whether a path has events and one facet for each.
+inline bool one_facet_per_event(const std::vector<int>& path, const std::string& events) {
+  return !path.empty() && path.size() == events.size();
+}
+
 // Whether path/events describe a path over `facet_count` facets: one known facet per event.
 inline bool well_formed_path(const std::vector<int>& path, const std::string& events,
                              std::size_t facet_count) {
-  if (path.empty() || path.size() != events.size()) return false;
+  if (!one_facet_per_event(path, events)) return false;
   for (int facet : path)
     if (facet < 0 || facet >= static_cast<int>(facet_count)) return false;
   return true;

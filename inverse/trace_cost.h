@@ -95,7 +95,7 @@ class TracePositionCost {
         detected_px_(detected_px),
         sigma_px_(sigma_px),
         n_stone_(n_stone) {
-    if (beam.path.empty() || beam.path.size() != beam.events.size())
+    if (!one_facet_per_event(beam.path, beam.events))
       throw std::invalid_argument(
           "TracePositionCost: a beam needs one event per facet of its path");
     for (int facet : beam.path) {
