@@ -20,9 +20,10 @@
 // - BM_LaserTilt_Synthetic: photos taken with the laser off the rig's direction, fitted
 //   with and without the laser's tilt among the nuisances (--prior-laser-deg).
 // - BM_Brilliant_Synthetic: the round brilliant (57 facets) from the CAD, facets off by up
-//   to 0.2 ... 0.5 deg, from one photo, two and three (the stone turned 22.5 deg between
-//   them): the worst facet error, over all facets and over those the fit says the photos
-//   determine, and how many normals it holds at the CAD.
+//   to 0.2 ... 0.5 deg, from one photo, two, three and four (the stone turned 22.5 deg
+//   between them; three seeds, six with three and four photos): the worst facet error, over all
+//   facets and over those the fit says the photos determine, and how many normals it holds at the
+//   CAD.
 //
 // After the tables come the demo fit's per-facet errors (normals and distances, with the
 // fit's own sigmas) and the detector's centroid errors on the demo photo (isolated and
@@ -339,7 +340,7 @@ BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
 }
 
 // The round brilliant (57 facets) from its CAD, facets off by up to 0.2 ... 0.5 deg and
-// 20 um, from one, two and three photos (docs/reconstruction.md, "The round brilliant").
+// 20 um, from one to four photos (docs/reconstruction.md, "The round brilliant").
 // Arguments: the perturbation (centidegrees), the seed, the number of photos.
 void BM_Brilliant_Synthetic(benchmark::State& state) {
   const BrilliantCase c =
@@ -353,7 +354,8 @@ void BM_Brilliant_Synthetic(benchmark::State& state) {
 }
 BENCHMARK(BM_Brilliant_Synthetic)
     ->ArgsProduct({{20, 30, 40, 50}, {1, 2, 3}, {1}})
-    ->ArgsProduct({{40, 50}, {1, 2, 3}, {2, 3}})
+    ->ArgsProduct({{40, 50}, {1, 2, 3}, {2}})
+    ->ArgsProduct({{40, 50}, {1, 2, 3, 4, 5, 6}, {3, 4}})
     ->ArgNames({"max_centideg", "seed", "photos"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

@@ -29,14 +29,31 @@ struct Ray {
   Vec3<T> direction_in_rig;  // unit
 };
 
-// A facet plane carried by a stone pose: x_in_rig = R x_in_stone + t, so the normal turns
-// by R and the distance gains n_rig . t. The rotation is an angle-axis vector (rad), the
-// parameterisation ceres::AngleAxisRotatePoint differentiates smoothly through zero.
 template <typename T>
-forward::Plane<T> plane_in_rig(const forward::Plane<T>& plane_in_stone, const T* rig_from_stone_aa,
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+// A photo's rig_from_stone rotation: the seat's angle-axis rotation (rad; the
+// parameterisation ceres::AngleAxisToRotationMatrix differentiates smoothly through zero)
+// after the constant base rotation of the seat. One matrix per evaluation, so that each
+// event of a path costs a matrix-vector product, not an angle-axis rotation with its sine
+// and cosine.
+template <typename T>
+Mat3<T> rig_from_stone_rotation(const Eigen::Matrix3d& base_rotation, const T* seat_aa) {
+  Mat3<T> seat;
+  ceres::AngleAxisToRotationMatrix(seat_aa, ceres::ColumnMajorAdapter3x3(seat.data()));
+  // A product of Jets and doubles (ceres/jet.h lets Eigen mix them): the base rotation is a
+  // constant, so casting it to Jets would only multiply zero derivatives.
+  return seat * base_rotation;
+}
+
+// A facet plane carried by a stone pose: x_in_rig = R x_in_stone + t, so the normal turns
+// by R and the distance gains n_rig . t.
+template <typename T>
+forward::Plane<T> plane_in_rig(const forward::Plane<T>& plane_in_stone,
+                               const Mat3<T>& rig_from_stone_rotation,
                                const Vec3<T>& rig_from_stone_t_mm) {
   forward::Plane<T> plane;
-  ceres::AngleAxisRotatePoint(rig_from_stone_aa, plane_in_stone.normal.data(), plane.normal.data());
+  plane.normal = rig_from_stone_rotation * plane_in_stone.normal;
   plane.distance_mm = plane_in_stone.distance_mm + plane.normal.dot(rig_from_stone_t_mm);
   return plane;
 }

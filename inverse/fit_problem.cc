@@ -99,7 +99,14 @@ TracePositionCost position_cost(const ProblemSetup& setup, const MatchedTrace& m
 
 SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem) {
   ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
+  // The Jacobian is sparse: a trace depends on its path's few facets and its photo's seat
+  // and laser, ~36 of a brilliant's ~240 parameters. Normal equations in Eigen's sparse
+  // Cholesky (the priors keep them positive definite) made the brilliant fits 15-21 % and
+  // the chaton's 10 % faster than DENSE_QR, with the same results to the printed digit;
+  // SuiteSparse's was a little slower than Eigen's on problems this small
+  // (docs/performance.md, reconstruct_bench).
+  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   solver_options.max_num_iterations = options.max_solver_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.parameter_tolerance = options.parameter_tolerance;

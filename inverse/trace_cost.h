@@ -46,17 +46,13 @@ bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_ro
                            Eigen::Matrix<T, 2, 1>* pixel) {
   const Vec3<T> translation_mm = rig.stone_pose.rig_from_stone_translation_mm.cast<T>() +
                                  Vec3<T>(seat_offset[0], seat_offset[1], seat_offset[2]);
+  const Mat3<T> rotation = rig_from_stone_rotation(base_rotation, seat_aa);
   const T n(n_stone);
   Ray<T> ray = tilted_start(rig.laser, beam, laser_tilt_rad);
   for (std::size_t k = 0; k < beam.path.size(); ++k) {
-    const forward::Plane<T> in_stone = plane_of_event(k);
-    forward::Plane<T> seated;
-    // A product of doubles and Jets (ceres/jet.h lets Eigen mix them): the rotation is a
-    // constant, so casting it to Jets would only multiply zero derivatives.
-    seated.normal = base_rotation * in_stone.normal;
-    seated.distance_mm = in_stone.distance_mm;
     // The first event meets the stone from outside.
-    if (!cross_facet(plane_in_rig(seated, seat_aa, translation_mm), beam.events[k], k > 0, n, &ray))
+    if (!cross_facet(plane_in_rig(plane_of_event(k), rotation, translation_mm), beam.events[k],
+                     k > 0, n, &ray))
       return false;
   }
   Vec3<T> on_screen;

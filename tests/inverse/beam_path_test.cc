@@ -1,6 +1,9 @@
 #include "inverse/beam_path.h"
 
+#include <ceres/jet.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include "calib/photo_renderer.h"
 #include "forward/tracer.h"
@@ -178,6 +181,36 @@ TEST(TracePositionCost, EveryPathEvenOneThatMeetsAFacetTwiceLandsOnItsPrediction
   PredictedBeam malformed = chaton.beams.front();
   malformed.events.pop_back();
   EXPECT_THROW(chaton.cost_at_prediction(malformed), std::invalid_argument);
+}
+
+// The cost's rotation of a photo is the seat's angle-axis rotation after the base
+// rotation (the seat's turn), as Eigen's own angle-axis builds it; at a zero seat rotation,
+// where the fit starts, its derivative is the closed form d(R v)/d(aa) = -[v]x (R v = v +
+// aa x v to first order).
+TEST(BeamPath, RigFromStoneRotationIsTheSeatAfterTheBaseAndDifferentiatesThroughZero) {
+  const calib::Rig rig = lab_rig();
+  for (double turn_deg : {0.0, 22.5, 200.0}) {
+    const Eigen::Matrix3d base = seat_base_rotation(rig, turn_deg);
+    for (const Eigen::Vector3d& aa :
+         {Eigen::Vector3d(0.01, -0.02, 0.3), Eigen::Vector3d(-1.1, 0.4, 0.2)}) {
+      const Eigen::Matrix3d expected =
+          Eigen::AngleAxisd(aa.norm(), aa.normalized()).toRotationMatrix() * base;
+      const Eigen::Matrix3d got = rig_from_stone_rotation(base, aa.data());
+      EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-14) << turn_deg;
+    }
+  }
+
+  using Jet = ceres::Jet<double, 3>;
+  const Jet zero_aa[3] = {Jet(0.0, 0), Jet(0.0, 1), Jet(0.0, 2)};
+  const Mat3<Jet> rotation = rig_from_stone_rotation(Eigen::Matrix3d::Identity(), zero_aa);
+  const Eigen::Vector3d v(0.3, -0.5, 0.8);
+  const Vec3<Jet> turned = rotation * v.cast<Jet>();
+  Eigen::Matrix3d minus_skew_v;
+  minus_skew_v << 0, v.z(), -v.y(), -v.z(), 0, v.x(), v.y(), -v.x(), 0;
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_DOUBLE_EQ(turned[r].a, v[r]);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(turned[r].v[c], minus_skew_v(r, c), 1e-15) << r << c;
+  }
 }
 
 // A wedge of n = 1.5: the ray enters the bottom z = -10 along +z (normal incidence) and
