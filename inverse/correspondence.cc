@@ -16,6 +16,7 @@
 
 #include "forward/error.h"
 #include "inverse/pixel_grid.h"
+#include "inverse/vote_support.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -362,13 +363,18 @@ bool consensus_displacement(const std::vector<const Candidate*>& votes, double t
                             double min_support, const Eigen::Vector2d& current_px,
                             Eigen::Vector2d* out_px) {
   const double tolerance2 = tolerance_px * tolerance_px;
+  std::vector<Eigen::Vector2d> vote_px;
+  std::vector<double> vote_weight;
+  for (const Candidate* v : votes) {
+    vote_px.push_back(v->displacement_px);
+    vote_weight.push_back(v->weight);
+  }
+  const std::vector<double> supports = vote_support(vote_px, vote_weight, tolerance_px);
   double best_support = -1, best_offset2 = 0;
   const Candidate* best = nullptr;
-  for (const Candidate* a : votes) {
-    double support = 0;
-    for (const Candidate* b : votes)
-      if ((a->displacement_px - b->displacement_px).squaredNorm() <= tolerance2)
-        support += b->weight;
+  for (std::size_t k = 0; k < votes.size(); ++k) {
+    const Candidate* a = votes[k];
+    const double support = supports[k];
     // Ties go to the vote nearer the current estimate, so the result is deterministic.
     const double offset2 = (a->displacement_px - current_px).squaredNorm();
     if (support > best_support + 1e-12 ||
