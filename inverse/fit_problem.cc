@@ -102,9 +102,10 @@ SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* probl
   // The Jacobian is sparse: a trace depends on its path's few facets and its photo's seat
   // and laser, ~36 of a brilliant's ~240 parameters. Normal equations in Eigen's sparse
   // Cholesky (the priors keep them positive definite) made the brilliant fits 15-21 % and
-  // the chaton's 10 % faster than DENSE_QR, with the same results to the printed digit;
-  // SuiteSparse's was a little slower than Eigen's on problems this small
-  // (docs/performance.md, reconstruct_bench).
+  // the chaton's 10 % faster than DENSE_QR. Free-facet fits gave the same results to the
+  // printed digit; cut-model fits, whose Jacobian is dense in the cut's values, moved by at
+  // most 5e-5 of a value. SuiteSparse's Cholesky was a little slower than Eigen's on
+  // problems this small (docs/performance.md, reconstruct_bench).
   solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   solver_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   solver_options.max_num_iterations = options.max_solver_iterations;

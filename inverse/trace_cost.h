@@ -17,7 +17,6 @@
 // a few pixels per 10 um on a brilliant's slivers, while its central ray barely moves.
 
 #include <ceres/dynamic_autodiff_cost_function.h>
-#include <ceres/rotation.h>
 
 #include <Eigen/Core>
 #include <algorithm>
