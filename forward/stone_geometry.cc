@@ -15,6 +15,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -110,12 +111,69 @@ Exact::Point_3 interior_point(const std::vector<Exact::Plane_3>& planes,
   return rounded;
 }
 
-// The solid's corners, exact, in exact lexicographic order, and per facet the corners on
-// its plane (ascending; empty for a facet equal to an earlier one).
-struct ExactCorners {
-  std::vector<Exact::Point_3> vertices;
+// The solid's corners in exact lexicographic order, rounded to double, and per facet the
+// corners on its plane (ascending; empty for a facet equal to an earlier one).
+struct SolidCorners {
+  std::vector<Eigen::Vector3d> rounded;
   std::vector<std::vector<int>> on_plane;
 };
+
+// Where three planes meet, as CGAL's build_primal_polyhedron constructs it: the planes
+// shifted to the interior point `origin`, met, shifted back. nullopt when they do not meet
+// in one point.
+std::optional<Exact::Point_3> meeting_point(const std::vector<Exact::Plane_3>& planes,
+                                            const std::array<int, 3>& three,
+                                            const Exact::Point_3& origin) {
+  std::array<Exact::Plane_3, 3> shifted;
+  for (int k = 0; k < 3; ++k) {
+    const Exact::Plane_3& p = planes[three[k]];
+    const Exact::FT d = p.d() + origin.x() * p.a() + origin.y() * p.b() + origin.z() * p.c();
+    shifted[k] = Exact::Plane_3(p.a(), p.b(), p.c(), d);
+  }
+  const auto met = CGAL::intersection(shifted[0], shifted[1], shifted[2]);
+  const Exact::Point_3* point = met ? boost::get<Exact::Point_3>(&*met) : nullptr;
+  if (point == nullptr) return std::nullopt;
+  return Exact::Point_3(origin.x() + point->x(), origin.y() + point->y(), origin.z() + point->z());
+}
+
+// A freshly constructed point rounded to double, the same in every call: the middle of
+// its interval approximation where that is within kRoundedRelative of its size (1 mm at
+// least), else from its exact value. CGAL's own to_double would not do: it takes the
+// middle of an interval as wide as 1e-5 of the value (a corner on a nearly parallel pair
+// of planes ended 2e-7 mm off), and the interval a number has depends on its history, since
+// it tightens once anything has computed the exact value (below, rounded_corner).
+constexpr double kRoundedRelative = 1e-11;
+
+double rounded(const Exact::FT& fresh) {
+  const std::pair<double, double> interval = CGAL::to_interval(fresh);
+  const double middle = 0.5 * (interval.first + interval.second);
+  if (interval.second - interval.first <= kRoundedRelative * std::max(1.0, std::abs(middle)))
+    return middle;
+  return CGAL::to_double(CGAL::exact(fresh));
+}
+
+Eigen::Vector3d rounded(const Exact::Point_3& fresh) {
+  return {rounded(fresh.x()), rounded(fresh.y()), rounded(fresh.z())};
+}
+
+// A corner rounded to double, the same in every call. A corner's lazy number had its exact
+// value computed when the corner map's comparisons needed it, and their order follows the
+// dual hull's face order, which follows the heap; of several planes meeting in one corner
+// the hull picks triples in that order too. Rounded from a fresh construction from its
+// lowest-numbered triple of planes that meet in one point, a corner rounds alike whatever
+// ran before (forcing every corner exact would do it too, at ten times the cost of the
+// whole geometry). Before, the same stone gave corners an ulp apart from one call to the
+// next, and fits that differed in their sixth digit (docs/reconstruction.md,
+// "Reproducible").
+Eigen::Vector3d rounded_corner(const std::vector<Exact::Plane_3>& planes,
+                               const std::set<int>& facets_through, const Exact::Point_3& origin) {
+  const std::vector<int> f(facets_through.begin(), facets_through.end());
+  for (std::size_t a = 0; a < f.size(); ++a)
+    for (std::size_t b = a + 1; b < f.size(); ++b)
+      for (std::size_t c = b + 1; c < f.size(); ++c)
+        if (const auto p = meeting_point(planes, {f[a], f[b], f[c]}, origin)) return rounded(*p);
+  throw std::logic_error("compute_geometry: no three planes of a corner meet in it");
+}
 
 // CGAL's halfspace_intersection_3, with the incidences it knows but does not return: the
 // solid is the dual of the convex hull of the planes seen as points about an interior
@@ -127,7 +185,7 @@ struct ExactCorners {
 // hull; the corners are constructed exactly as CGAL does.
 // Coincident corners (planes meeting in one point by design: the dual hull triangulates
 // them) share one exact point and pool their facets.
-ExactCorners exact_corners(const std::vector<Facet>& facets,
+SolidCorners exact_corners(const std::vector<Facet>& facets,
                            const std::vector<Exact::Plane_3>& planes,
                            const std::vector<int>& first_equal, const Exact::Point_3& inside) {
   using DualTraits = CGAL::Convex_hull_3::Convex_hull_traits_dual_3<Inexact>;
@@ -152,41 +210,36 @@ ExactCorners exact_corners(const std::vector<Facet>& facets,
     return index_of_plane.at({p.a(), p.b(), p.c(), p.d()});
   };
 
-  std::map<Exact::Point_3, std::set<int>> facets_at;  // Point_3 < is exact lexicographic order
+  struct Corner {
+    std::set<int> facets;           // every facet through it (first of equal planes)
+    Eigen::Vector3d rounded_alone;  // of the first triple met, fresh
+  };
+  std::map<Exact::Point_3, Corner> corner_at;  // Point_3 < is exact lexicographic order
   for (auto face : faces(dual)) {
     const auto h = face->halfedge();
     std::array<int, 3> corner_facets = {facet_of(h->vertex()->point()),
                                         facet_of(h->next()->vertex()->point()),
                                         facet_of(h->next()->next()->vertex()->point())};
-    // As CGAL's build_primal_polyhedron: the planes shifted to the interior point, met,
-    // shifted back; in facet order, so that a corner rounds the same whichever halfedge
-    // the hull starts its face at.
     std::sort(corner_facets.begin(), corner_facets.end());
-    std::array<Exact::Plane_3, 3> shifted;
-    for (int k = 0; k < 3; ++k) {
-      const Exact::Plane_3& p = planes[corner_facets[k]];
-      const Exact::FT d = p.d() + origin.x() * p.a() + origin.y() * p.b() + origin.z() * p.c();
-      shifted[k] = Exact::Plane_3(p.a(), p.b(), p.c(), d);
-    }
-    const auto met = CGAL::intersection(shifted[0], shifted[1], shifted[2]);
-    const Exact::Point_3* point = met ? boost::get<Exact::Point_3>(&*met) : nullptr;
-    if (point == nullptr) throw std::logic_error("compute_geometry: a hull face is not a corner");
-    std::set<int>& at = facets_at[Exact::Point_3(origin.x() + point->x(), origin.y() + point->y(),
-                                                 origin.z() + point->z())];
-    for (int f : corner_facets) at.insert(first_equal[f]);
+    const std::optional<Exact::Point_3> corner = meeting_point(planes, corner_facets, origin);
+    if (!corner) throw std::logic_error("compute_geometry: a hull face is not a corner");
+    // Rounded now, before the map compares it: what three planes alone give.
+    const Eigen::Vector3d alone = rounded(*corner);
+    const auto [it, inserted] = corner_at.try_emplace(*corner);
+    if (inserted) it->second.rounded_alone = alone;
+    for (int f : corner_facets) it->second.facets.insert(first_equal[f]);
   }
 
-  ExactCorners corners;
+  SolidCorners corners;
   corners.on_plane.resize(facets.size());
-  for (const auto& [point, at] : facets_at) {
-    for (int f : at) corners.on_plane[f].push_back(static_cast<int>(corners.vertices.size()));
-    corners.vertices.push_back(point);
+  for (const auto& [exact_point, at] : corner_at) {
+    for (int f : at.facets) corners.on_plane[f].push_back(static_cast<int>(corners.rounded.size()));
+    // Three facets: the one triple, rounded fresh above. More: the hull's triple depends
+    // on its face order, so the lowest one is met again.
+    corners.rounded.push_back(at.facets.size() == 3 ? at.rounded_alone
+                                                    : rounded_corner(planes, at.facets, origin));
   }
   return corners;
-}
-
-Eigen::Vector3d to_eigen(const Exact::Point_3& p) {
-  return {CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())};
 }
 
 // Orders the vertices on one facet counter-clockwise seen from outside (along +normal).
@@ -290,11 +343,8 @@ StoneGeometry compute_geometry(const std::vector<Facet>& facets, const std::stri
   // coincident corners (merge_close_vertices) places the merged vertex, so the same facets
   // gave solids that differed at 1e-16 mm, and traced stones that differed at 1e-13 px, from
   // one call to the next.
-  const ExactCorners corners = exact_corners(facets, planes, first_equal, inside);
-  const std::vector<Exact::Point_3>& exact_vertices = corners.vertices;
-
-  std::vector<Eigen::Vector3d> rounded;
-  for (const auto& p : exact_vertices) rounded.push_back(to_eigen(p));
+  const SolidCorners corners = exact_corners(facets, planes, first_equal, inside);
+  const std::vector<Eigen::Vector3d>& rounded = corners.rounded;
   const std::vector<int> merged = merge_close_vertices(rounded);
 
   StoneGeometry g;

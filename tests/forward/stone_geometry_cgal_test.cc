@@ -19,6 +19,7 @@
 #include "forward/cuts.h"
 #include "forward/material.h"
 #include "forward/stone_geometry.h"
+#include "tests/forward/test_stones.h"
 
 namespace facetlab::forward {
 namespace {
@@ -108,23 +109,6 @@ std::vector<Facet> cube(double half_side_mm) {
   return f;
 }
 
-// Every normal turned by up to max_deg about a random axis, every distance moved by up to
-// max_mm: a stone as cut, whose design corners have come apart.
-std::vector<Facet> perturbed(std::vector<Facet> facets, double max_deg, double max_mm,
-                             unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (Facet& f : facets) {
-    const Eigen::Vector3d axis = f.normal_in_stone.unitOrthogonal();
-    const double turn_rad = max_deg * M_PI / 180.0 * unit(rng);
-    const double about_rad = M_PI * unit(rng);
-    const Eigen::Vector3d tilt_axis = Eigen::AngleAxisd(about_rad, f.normal_in_stone) * axis;
-    f.normal_in_stone = (Eigen::AngleAxisd(turn_rad, tilt_axis) * f.normal_in_stone).normalized();
-    f.distance_mm += max_mm * unit(rng);
-  }
-  return facets;
-}
-
 const Material& glass() {
   static const Material material = *named_material("crown_glass");
   return material;
@@ -139,7 +123,7 @@ TEST(StoneGeometryAgainstCgal, DesignedCutsWhoseCornersMeetExactly) {
 TEST(StoneGeometryAgainstCgal, CutsOffTheirDesign) {
   const std::vector<Facet> brilliant = make_cut("round_brilliant", {}, glass()).facets;
   for (unsigned seed = 1; seed <= 4; ++seed)
-    expect_same_solid(perturbed(brilliant, 0.5, 0.02, seed), Eigen::Vector3d::Zero(),
+    expect_same_solid(test::perturbed(brilliant, 0.5, 0.02, seed), Eigen::Vector3d::Zero(),
                       "brilliant seed " + std::to_string(seed));
 }
 

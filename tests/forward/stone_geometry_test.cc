@@ -5,11 +5,14 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "forward/cuts.h"
 #include "forward/error.h"
 #include "forward/material.h"
+#include "tests/forward/test_stones.h"
 
 namespace facetlab::forward {
 namespace {
@@ -230,25 +233,43 @@ TEST(StoneGeometry, RandomStonesEulerAndVolume) {
 namespace facetlab::forward {
 namespace {
 
-// The same facets give the same solid bit for bit, whatever the heap looks like. A
-// brilliant's girdle and table corners are clusters of vertices 1e-16 mm apart that are
-// merged into one; CGAL lists the solid's vertices in an order that follows the heap, so
-// when the merged vertex was the cluster's first in that order, the same stone traced twice
-// in one process differed at 1e-13 px, and equal-flux traces swapped places (a brilliant
-// fit then landed 0.47 or 0.65 deg off depending on what had run before it).
+// The same facets give the same solid bit for bit, whatever the heap looks like: CGAL's
+// dual hull lists its faces in an order that follows the heap, and nothing of the solid
+// may follow that order.
+// - A brilliant's girdle and table corners are clusters of vertices 1e-16 mm apart that
+//   are merged into one; when the merged vertex was the cluster's first in the hull's
+//   order, the same stone traced twice in one process differed at 1e-13 px, and equal-flux
+//   traces swapped places (a brilliant fit then landed 0.47 or 0.65 deg off depending on
+//   what had run before it).
+// - A corner's rounding to double depended on whether CGAL had computed its exact value
+//   already, for a comparison in that order, and on which triple of the planes meeting in
+//   it the hull took: the brilliant a hair off its design (the 1e-7 seeds) came out with
+//   corners an ulp apart after some of these allocation patterns, and a cut-model fit
+//   differed in its sixth digit with what the process had allocated before.
 TEST(StoneGeometry, SameFacetsSameSolidWhateverTheHeap) {
-  const Stone brilliant =
-      make_cut("round_brilliant", {{"girdle_thickness_pct", 2.0}}, *named_material("crown_glass"));
-  const StoneGeometry first = compute_geometry(brilliant.facets, "brilliant");
-  std::vector<std::vector<double>> clutter;
-  for (int round = 0; round < 6; ++round) {
-    for (int k = 0; k < 500; ++k) clutter.emplace_back(1 + (k * 13 + round) % 97, 1.0);
-    for (std::size_t k = round; k < clutter.size(); k += 3) clutter[k] = {};
-    const StoneGeometry again = compute_geometry(brilliant.facets, "brilliant");
-    ASSERT_EQ(again.vertices_in_stone.size(), first.vertices_in_stone.size());
-    for (std::size_t v = 0; v < first.vertices_in_stone.size(); ++v)
-      ASSERT_EQ(again.vertices_in_stone[v], first.vertices_in_stone[v]) << "round " << round;
-    ASSERT_EQ(again.facet_polygons, first.facet_polygons) << "round " << round;
+  const Material glass = *named_material("crown_glass");
+  const std::vector<Facet> brilliant = make_cut("round_brilliant", {}, glass).facets;
+  std::vector<std::pair<std::string, std::vector<Facet>>> stones = {
+      {"brilliant", make_cut("round_brilliant", {{"girdle_thickness_pct", 2.0}}, glass).facets},
+      {"chaton", make_cut("chaton", {}, glass).facets}};
+  for (unsigned seed = 1; seed <= 6; ++seed)
+    stones.push_back({"brilliant seed " + std::to_string(seed),
+                      test::perturbed(brilliant, seed <= 3 ? 0.5 : 1e-7, 1e-7, seed)});
+  for (const auto& [what, facets] : stones) {
+    SCOPED_TRACE(what);
+    const StoneGeometry first = compute_geometry(facets, what);
+    std::vector<std::vector<double>> clutter;
+    for (int round = 0; round < 12; ++round) {
+      // Blocks of assorted sizes, every third freed again, before the solid is recomputed.
+      for (int k = 0; k < 250 * (round + 1); ++k)
+        clutter.emplace_back(1 + (k * 37 + round * 11) % 300, 1.0);
+      for (std::size_t k = round; k < clutter.size(); k += 3) clutter[k] = {};
+      const StoneGeometry again = compute_geometry(facets, what);
+      ASSERT_EQ(again.vertices_in_stone.size(), first.vertices_in_stone.size());
+      for (std::size_t v = 0; v < first.vertices_in_stone.size(); ++v)  // bit for bit
+        ASSERT_EQ(again.vertices_in_stone[v], first.vertices_in_stone[v]) << "round " << round;
+      ASSERT_EQ(again.facet_polygons, first.facet_polygons) << "round " << round;
+    }
   }
 }
 

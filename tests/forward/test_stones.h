@@ -2,9 +2,11 @@
 
 // Small stones shared by the forward tests, each with closed-form properties.
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "forward/stone.h"
 
@@ -13,6 +15,23 @@ namespace facetlab::forward::test {
 inline Facet make_facet(const std::string& name, const std::string& group,
                         const Eigen::Vector3d& normal, double distance_mm) {
   return {name, group, normal.normalized(), distance_mm};
+}
+
+// Every normal turned by up to max_deg about a random axis, every distance moved by up to
+// max_mm: a stone as cut, whose design corners have come apart.
+inline std::vector<Facet> perturbed(std::vector<Facet> facets, double max_deg, double max_mm,
+                                    unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (Facet& f : facets) {
+    const Eigen::Vector3d axis = f.normal_in_stone.unitOrthogonal();
+    const double turn_rad = max_deg * M_PI / 180.0 * unit(rng);
+    const double about_rad = M_PI * unit(rng);
+    const Eigen::Vector3d tilt_axis = Eigen::AngleAxisd(about_rad, f.normal_in_stone) * axis;
+    f.normal_in_stone = (Eigen::AngleAxisd(turn_rad, tilt_axis) * f.normal_in_stone).normalized();
+    f.distance_mm += max_mm * unit(rng);
+  }
+  return facets;
 }
 
 // The cube |x|,|y|,|z| <= 1 cut by the octahedron |x|+|y|+|z| <= 2: a cuboctahedron with
