@@ -43,22 +43,104 @@ void check_beam(const Beam& beam, const std::string& source) {
   }
 }
 
+bool reaches(double normal_dot_direction, BeamStart start) {
+  return start == BeamStart::outside_stone ? normal_dot_direction < 0.0
+                                           : normal_dot_direction > 0.0;
+}
+
+// Every corner of the stone projected along the beam into its (u, w) plane. Every facet's
+// projection reuses the same projected corner, so shared corners agree bit for bit
+// between neighbouring facets.
+std::vector<Eigen::Vector2d> projected_corners(const StoneFaces& stone, const Beam& beam) {
+  std::vector<Eigen::Vector2d> corners;
+  corners.reserve(stone.vertices_in_stone.size());
+  for (const auto& v : stone.vertices_in_stone) corners.push_back(beam_coordinates_mm(beam, v));
+  return corners;
+}
+
+// The extent of a polygon: its bounding box and largest absolute coordinate, what
+// default_tolerance and intersect's first test take from it (polygon2.cc).
+struct Extent {
+  Eigen::Vector2d low = Eigen::Vector2d::Constant(INFINITY);
+  Eigen::Vector2d high = Eigen::Vector2d::Constant(-INFINITY);
+  double largest_coordinate = 0.0;
+  void add(const Eigen::Vector2d& v) {
+    low = low.cwiseMin(v);
+    high = high.cwiseMax(v);
+    largest_coordinate = std::max(largest_coordinate, v.cwiseAbs().maxCoeff());
+  }
+};
+
+// A facet the beam reaches, known by its projected corners before its outline is built:
+// a split clips the beam against the few whose extent meets the beam's, and building
+// every reaching facet's outline (a brilliant's ~28, for a beam that meets two or three)
+// was a tenth of a fit's time, most of it allocation.
+struct ReachingFacet {
+  const StoneFaces::Face* face;
+  bool front;  // normal . d < 0
+  Extent extent;
+};
+
+std::vector<ReachingFacet> reaching_facets(const StoneFaces& stone, const Beam& beam,
+                                           BeamStart start,
+                                           const std::vector<Eigen::Vector2d>& corners) {
+  std::vector<ReachingFacet> reaching;
+  for (const auto& face : stone.faces) {
+    const double normal_dot_direction = face.normal_in_stone.dot(beam.direction_in_stone);
+    if (!reaches(normal_dot_direction, start)) continue;
+    ReachingFacet facet{&face, normal_dot_direction < 0.0, {}};
+    for (int v : face.polygon) facet.extent.add(corners[v]);
+    reaching.push_back(facet);
+  }
+  return reaching;
+}
+
+// The facet's outline in the beam's plane, counter-clockwise seen from outside along
+// -normal. (u, w) is right-handed about d, so a front facet (seen from outside looking
+// along d) appears clockwise in (u, w) and is reversed; a back facet appears
+// counter-clockwise already. Side k carries the stone edge across it.
+ProjectedFacet outline(const ReachingFacet& reaching, const std::vector<Eigen::Vector2d>& corners) {
+  const StoneFaces::Face& face = *reaching.face;
+  ProjectedFacet facet;
+  facet.facet = face.facet;
+  const size_t n = face.polygon.size();
+  facet.polygon_mm.vertices.reserve(n);
+  facet.polygon_mm.side_labels.reserve(n);
+  for (size_t k = 0; k < n; ++k) {
+    const size_t here = reaching.front ? n - 1 - k : k;
+    const size_t next = reaching.front ? (2 * n - 2 - k) % n : (k + 1) % n;
+    facet.polygon_mm.vertices.push_back(corners[face.polygon[here]]);
+    // The side between polygon[here] and polygon[next] is polygon side min(...) of the
+    // original order (or the closing side n-1 -> 0).
+    const size_t side = (here + 1) % n == next ? here : next;
+    facet.polygon_mm.side_labels.push_back(SideLabel::stone_edge(face.facet, face.neighbour[side]));
+  }
+  return facet;
+}
+
 // Clip tolerance common to all pieces of one split, so that both sides of a shared edge
-// classify every point alike (see beam_split.h).
-ClipTolerance split_tolerance(const ConvexPolygon2& section,
-                              const std::vector<ProjectedFacet>& projected) {
+// classify every point alike (see beam_split.h): the largest default_tolerance of the
+// section with any reaching facet, from the extents as default_tolerance computes it.
+ClipTolerance split_tolerance(const ConvexPolygon2& section, const Extent& section_extent,
+                              const std::vector<ReachingFacet>& reaching) {
   ClipTolerance tolerance = default_tolerance(section, section);
-  for (const auto& facet : projected) {
-    const ClipTolerance t = default_tolerance(section, facet.polygon_mm);
-    tolerance.length = std::max(tolerance.length, t.length);
+  for (const ReachingFacet& facet : reaching) {
+    const Eigen::Vector2d low = section_extent.low.cwiseMin(facet.extent.low);
+    const Eigen::Vector2d high = section_extent.high.cwiseMax(facet.extent.high);
+    const double scale =
+        std::max(std::max(section_extent.largest_coordinate, facet.extent.largest_coordinate),
+                 (high - low).norm());
+    tolerance.length = std::max(tolerance.length, kClipLengthRelative * scale);
   }
   tolerance.min_area = 0.0;  // slivers are the split's business
   return tolerance;
 }
 
-bool reaches(double normal_dot_direction, BeamStart start) {
-  return start == BeamStart::outside_stone ? normal_dot_direction < 0.0
-                                           : normal_dot_direction > 0.0;
+// intersect's first test: polygons whose boxes lie apart by more than the tolerance share
+// nothing.
+bool apart(const Extent& a, const Extent& b, double tolerance) {
+  return (a.low.array() > b.high.array() + tolerance).any() ||
+         (b.low.array() > a.high.array() + tolerance).any();
 }
 
 // Parameter t along d at which the ray from `point` meets the facet plane n . x = distance.
@@ -92,14 +174,19 @@ const StoneFaces::Face* face_of(const StoneFaces& stone, int facet) {
 
 BeamSplit split(const StoneFaces& stone, const Beam& beam, BeamStart start,
                 const StoneFaces::Face* start_face, const SplitOptions& options) {
-  const std::vector<ProjectedFacet> projected = project_facets(stone, beam, start);
-  const ClipTolerance tolerance = split_tolerance(beam.cross_section_mm, projected);
+  const std::vector<Eigen::Vector2d> corners = projected_corners(stone, beam);
+  const std::vector<ReachingFacet> reaching = reaching_facets(stone, beam, start, corners);
+  Extent section_extent;
+  for (const Eigen::Vector2d& v : beam.cross_section_mm.vertices) section_extent.add(v);
+  const ClipTolerance tolerance = split_tolerance(beam.cross_section_mm, section_extent, reaching);
   BeamSplit result;
   result.beam_area_mm2 = area(beam.cross_section_mm);
   const double sliver_limit = options.sliver_area_fraction * result.beam_area_mm2;
   double pieces_area = 0.0;
-  for (const auto& facet : projected) {
-    ConvexPolygon2 section = intersect(beam.cross_section_mm, facet.polygon_mm, tolerance);
+  for (const ReachingFacet& facet : reaching) {
+    if (apart(section_extent, facet.extent, tolerance.length)) continue;
+    ConvexPolygon2 section =
+        intersect(beam.cross_section_mm, outline(facet, corners).polygon_mm, tolerance);
     if (section.empty()) continue;
     const double piece_area = area(section);
     if (piece_area < sliver_limit) {
@@ -108,7 +195,7 @@ BeamSplit split(const StoneFaces& stone, const Beam& beam, BeamStart start,
     }
     pieces_area += piece_area;
     result.pieces.push_back(
-        make_piece(*face_of(stone, facet.facet), std::move(section), piece_area, beam, start_face));
+        make_piece(*facet.face, std::move(section), piece_area, beam, start_face));
   }
   result.missed_area_mm2 =
       std::max(0.0, result.beam_area_mm2 - pieces_area - result.sliver_area_mm2);
@@ -173,39 +260,10 @@ Eigen::Vector2d beam_coordinates_mm(const Beam& beam, const Eigen::Vector3d& poi
 
 std::vector<ProjectedFacet> project_facets(const StoneFaces& stone, const Beam& beam,
                                            BeamStart start) {
-  // Every facet's projection reuses the same projected vertex, so shared corners agree
-  // bit for bit between neighbouring facets.
-  std::vector<Eigen::Vector2d> projected_vertices;
-  projected_vertices.reserve(stone.vertices_in_stone.size());
-  for (const auto& v : stone.vertices_in_stone) {
-    projected_vertices.push_back(beam_coordinates_mm(beam, v));
-  }
+  const std::vector<Eigen::Vector2d> corners = projected_corners(stone, beam);
   std::vector<ProjectedFacet> out;
-  for (const auto& face : stone.faces) {
-    const double normal_dot_direction = face.normal_in_stone.dot(beam.direction_in_stone);
-    if (!reaches(normal_dot_direction, start)) continue;
-    ProjectedFacet facet;
-    facet.facet = face.facet;
-    const size_t n = face.polygon.size();
-    // Counter-clockwise seen from outside along -normal. (u, w) is right-handed about d, so
-    // a front facet (seen from outside looking along d) appears clockwise in (u, w) and is
-    // reversed; a back facet appears counter-clockwise already.
-    std::vector<size_t> order(n);
-    for (size_t k = 0; k < n; ++k) {
-      order[k] = normal_dot_direction < 0.0 ? n - 1 - k : k;
-    }
-    for (size_t k = 0; k < n; ++k) {
-      const size_t here = order[k];
-      const size_t next = order[(k + 1) % n];
-      facet.polygon_mm.vertices.push_back(projected_vertices[face.polygon[here]]);
-      // The side between polygon[here] and polygon[next] is polygon side min(...) of the
-      // original order (or the closing side n-1 -> 0).
-      const size_t side = (here + 1) % n == next ? here : next;
-      facet.polygon_mm.side_labels.push_back(
-          SideLabel::stone_edge(face.facet, face.neighbour[side]));
-    }
-    out.push_back(std::move(facet));
-  }
+  for (const ReachingFacet& facet : reaching_facets(stone, beam, start, corners))
+    out.push_back(outline(facet, corners));
   return out;
 }
 

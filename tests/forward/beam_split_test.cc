@@ -601,6 +601,98 @@ TEST(BeamSplitRandom, RaysMeetThePieceOfTheirFacet) {
   EXPECT_GT(decided, 10000);  // most samples fall clear of piece boundaries
 }
 
+// The split by its definition, from the public primitives: every reaching facet's
+// projection (project_facets), the clip tolerance the largest default_tolerance of the
+// beam with any of them (or with itself), the beam clipped against each in facet order,
+// pieces below the sliver limit counted as slivers. The split itself skips the facets
+// whose box lies apart from the beam's before building their outlines; that must change
+// nothing, to the bit.
+BeamSplit split_by_definition(const StoneFaces& stone, const Beam& beam, BeamStart start) {
+  const std::vector<ProjectedFacet> projected = project_facets(stone, beam, start);
+  ClipTolerance tolerance = default_tolerance(beam.cross_section_mm, beam.cross_section_mm);
+  for (const ProjectedFacet& p : projected)
+    tolerance.length =
+        std::max(tolerance.length, default_tolerance(beam.cross_section_mm, p.polygon_mm).length);
+  tolerance.min_area = 0.0;
+  BeamSplit split;
+  split.beam_area_mm2 = area(beam.cross_section_mm);
+  const double sliver_limit = kSliverAreaFraction * split.beam_area_mm2;
+  for (const ProjectedFacet& p : projected) {
+    ConvexPolygon2 section = intersect(beam.cross_section_mm, p.polygon_mm, tolerance);
+    if (section.empty()) continue;
+    const double piece_area = area(section);
+    if (piece_area < sliver_limit) {
+      split.sliver_area_mm2 += piece_area;
+      continue;
+    }
+    BeamPiece piece;
+    piece.facet = p.facet;
+    piece.area_mm2 = piece_area;
+    piece.cross_section_mm = std::move(section);
+    split.pieces.push_back(std::move(piece));
+  }
+  return split;
+}
+
+void expect_split_by_definition(const StoneFaces& stone, const Beam& beam, const BeamSplit& split,
+                                BeamStart start) {
+  const BeamSplit reference = split_by_definition(stone, beam, start);
+  ASSERT_EQ(split.pieces.size(), reference.pieces.size());
+  EXPECT_EQ(split.sliver_area_mm2, reference.sliver_area_mm2);
+  for (std::size_t i = 0; i < split.pieces.size(); ++i) {
+    EXPECT_EQ(split.pieces[i].facet, reference.pieces[i].facet);
+    EXPECT_EQ(split.pieces[i].area_mm2, reference.pieces[i].area_mm2);
+    EXPECT_EQ(split.pieces[i].cross_section_mm.vertices,
+              reference.pieces[i].cross_section_mm.vertices);
+  }
+}
+
+// Small beams all over random stones, from outside and inside, many of them touching a
+// facet by a hair; and beams with a corner a little outside a facet's projected side, by
+// between the beam's own tolerance and the split's (which counts the facets' larger
+// coordinates): kept as on the side with the split's tolerance, cut with the beam's.
+TEST(BeamSplitRandom, SplitIsTheBeamClippedByEveryReachingFacet) {
+  std::mt19937_64 rng(2026);
+  std::uniform_real_distribution<double> offset(-1.6, 1.6), unit(0.0, 1.0);
+  int pieces = 0, near_side_beams = 0;
+  for (int s = 0; s < 12; ++s) {
+    const TestStone stone = prepare(random_stone(rng, 57));
+    for (int b = 0; b < 40; ++b) {
+      const Eigen::Vector3d d = random_unit(rng);
+      const double size = b % 2 == 0 ? 0.02 : 0.3;
+      const Beam beam = make_beam(
+          d, -5.0 * d,
+          labelled_polygon(random_convex(rng, Eigen::Vector2d(offset(rng), offset(rng)), size)));
+      const BeamSplit from_outside = split_beam_from_outside(stone.faces, beam);
+      expect_split_by_definition(stone.faces, beam, from_outside, BeamStart::outside_stone);
+      const BeamSplit inside = split_beam_inside(stone.faces, beam, -1);
+      expect_split_by_definition(stone.faces, beam, inside, BeamStart::inside_stone);
+      pieces += static_cast<int>(from_outside.pieces.size() + inside.pieces.size());
+    }
+    // A triangle of 1e-3 mm whose corner lies 1.5e-13 x its own scale outside the middle
+    // of a projected side of a front facet.
+    const Eigen::Vector3d d = random_unit(rng);
+    const Beam probe = make_beam(d, -5.0 * d, labelled_polygon(rectangle(-1, 1, -1, 1)));
+    for (const ProjectedFacet& p : project_facets(stone.faces, probe, BeamStart::outside_stone)) {
+      const std::vector<Eigen::Vector2d>& v = p.polygon_mm.vertices;
+      const Eigen::Vector2d a = v[0], c = v[1], middle = 0.5 * (a + c);
+      const Eigen::Vector2d along = (c - a).normalized();
+      const Eigen::Vector2d outward(along.y(), -along.x());  // the facet lies to the left
+      const double scale = middle.cwiseAbs().maxCoeff();
+      const Eigen::Vector2d corner = middle + 1.5 * kClipLengthRelative * scale * outward;
+      const std::vector<Eigen::Vector2d> triangle = {corner, corner + 1e-3 * (-outward + along),
+                                                     corner + 1e-3 * (-outward - along)};
+      if (signed_area(triangle) <= 0.0) continue;
+      const Beam beam = make_beam(d, -5.0 * d, labelled_polygon(triangle));
+      expect_split_by_definition(stone.faces, beam, split_beam_from_outside(stone.faces, beam),
+                                 BeamStart::outside_stone);
+      ++near_side_beams;
+    }
+  }
+  EXPECT_GT(pieces, 500);
+  EXPECT_GT(near_side_beams, 100);
+}
+
 TEST(BeamSplitInside, BeamLeavingAFacetReachesTheBackFacets) {
   std::mt19937_64 rng(5);
   for (int s = 0; s < 15; ++s) {
