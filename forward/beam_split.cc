@@ -58,27 +58,14 @@ std::vector<Eigen::Vector2d> projected_corners(const StoneFaces& stone, const Be
   return corners;
 }
 
-// The extent of a polygon: its bounding box and largest absolute coordinate, what
-// default_tolerance and intersect's first test take from it (polygon2.cc).
-struct Extent {
-  Eigen::Vector2d low = Eigen::Vector2d::Constant(INFINITY);
-  Eigen::Vector2d high = Eigen::Vector2d::Constant(-INFINITY);
-  double largest_coordinate = 0.0;
-  void add(const Eigen::Vector2d& v) {
-    low = low.cwiseMin(v);
-    high = high.cwiseMax(v);
-    largest_coordinate = std::max(largest_coordinate, v.cwiseAbs().maxCoeff());
-  }
-};
-
 // A facet the beam reaches, known by its projected corners before its outline is built:
 // a split clips the beam against the few whose extent meets the beam's, and building
 // every reaching facet's outline (a brilliant's ~28, for a beam that meets two or three)
 // was a tenth of a fit's time, most of it allocation.
 struct ReachingFacet {
   const StoneFaces::Face* face;
-  bool front;  // normal . d < 0
-  Extent extent;
+  bool front;            // normal . d < 0
+  PolygonExtent extent;  // of its projected corners
 };
 
 std::vector<ReachingFacet> reaching_facets(const StoneFaces& stone, const Beam& beam,
@@ -120,27 +107,17 @@ ProjectedFacet outline(const ReachingFacet& reaching, const std::vector<Eigen::V
 
 // Clip tolerance common to all pieces of one split, so that both sides of a shared edge
 // classify every point alike (see beam_split.h): the largest default_tolerance of the
-// section with any reaching facet, from the extents as default_tolerance computes it.
-ClipTolerance split_tolerance(const ConvexPolygon2& section, const Extent& section_extent,
+// section with any reaching facet.
+ClipTolerance split_tolerance(const PolygonExtent& section_extent,
                               const std::vector<ReachingFacet>& reaching) {
-  ClipTolerance tolerance = default_tolerance(section, section);
+  ClipTolerance tolerance = default_tolerance(section_extent);
   for (const ReachingFacet& facet : reaching) {
-    const Eigen::Vector2d low = section_extent.low.cwiseMin(facet.extent.low);
-    const Eigen::Vector2d high = section_extent.high.cwiseMax(facet.extent.high);
-    const double scale =
-        std::max(std::max(section_extent.largest_coordinate, facet.extent.largest_coordinate),
-                 (high - low).norm());
-    tolerance.length = std::max(tolerance.length, kClipLengthRelative * scale);
+    PolygonExtent joint = section_extent;
+    joint.add(facet.extent);
+    tolerance.length = std::max(tolerance.length, default_tolerance(joint).length);
   }
   tolerance.min_area = 0.0;  // slivers are the split's business
   return tolerance;
-}
-
-// intersect's first test: polygons whose boxes lie apart by more than the tolerance share
-// nothing.
-bool apart(const Extent& a, const Extent& b, double tolerance) {
-  return (a.low.array() > b.high.array() + tolerance).any() ||
-         (b.low.array() > a.high.array() + tolerance).any();
 }
 
 // Parameter t along d at which the ray from `point` meets the facet plane n . x = distance.
@@ -176,15 +153,15 @@ BeamSplit split(const StoneFaces& stone, const Beam& beam, BeamStart start,
                 const StoneFaces::Face* start_face, const SplitOptions& options) {
   const std::vector<Eigen::Vector2d> corners = projected_corners(stone, beam);
   const std::vector<ReachingFacet> reaching = reaching_facets(stone, beam, start, corners);
-  Extent section_extent;
-  for (const Eigen::Vector2d& v : beam.cross_section_mm.vertices) section_extent.add(v);
-  const ClipTolerance tolerance = split_tolerance(beam.cross_section_mm, section_extent, reaching);
+  const PolygonExtent section_extent = extent_of(beam.cross_section_mm);
+  const ClipTolerance tolerance = split_tolerance(section_extent, reaching);
   BeamSplit result;
   result.beam_area_mm2 = area(beam.cross_section_mm);
   const double sliver_limit = options.sliver_area_fraction * result.beam_area_mm2;
   double pieces_area = 0.0;
   for (const ReachingFacet& facet : reaching) {
-    if (apart(section_extent, facet.extent, tolerance.length)) continue;
+    // intersect's first test, before the outline is built.
+    if (extents_apart(section_extent, facet.extent, tolerance.length)) continue;
     ConvexPolygon2 section =
         intersect(beam.cross_section_mm, outline(facet, corners).polygon_mm, tolerance);
     if (section.empty()) continue;

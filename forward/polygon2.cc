@@ -56,20 +56,6 @@ ConvexPolygon2 finished(const ConvexPolygon2& raw, const ClipTolerance& toleranc
   return out;
 }
 
-struct Box2 {
-  Eigen::Vector2d low = Eigen::Vector2d::Constant(INFINITY);
-  Eigen::Vector2d high = Eigen::Vector2d::Constant(-INFINITY);
-};
-
-Box2 bounding_box(const ConvexPolygon2& polygon) {
-  Box2 box;
-  for (const auto& v : polygon.vertices) {
-    box.low = box.low.cwiseMin(v);
-    box.high = box.high.cwiseMax(v);
-  }
-  return box;
-}
-
 }  // namespace
 
 ConvexPolygon2 labelled_polygon(std::vector<Eigen::Vector2d> vertices, SideLabel label) {
@@ -120,19 +106,39 @@ double signed_distance(const HalfPlane2& half_plane, const Eigen::Vector2d& poin
   return cross(b - a, point - a) / (b - a).norm();
 }
 
-ClipTolerance default_tolerance(const ConvexPolygon2& a, const ConvexPolygon2& b) {
-  Box2 box;
-  double largest_coordinate = 0.0;
-  for (const ConvexPolygon2* polygon : {&a, &b}) {
-    for (const auto& v : polygon->vertices) {
-      box.low = box.low.cwiseMin(v);
-      box.high = box.high.cwiseMax(v);
-      largest_coordinate = std::max(largest_coordinate, v.cwiseAbs().maxCoeff());
-    }
-  }
-  const double diagonal = a.empty() && b.empty() ? 0.0 : (box.high - box.low).norm();
-  const double scale = std::max(largest_coordinate, diagonal);
+void PolygonExtent::add(const Eigen::Vector2d& point) {
+  low = low.cwiseMin(point);
+  high = high.cwiseMax(point);
+  largest_coordinate = std::max(largest_coordinate, point.cwiseAbs().maxCoeff());
+}
+
+void PolygonExtent::add(const PolygonExtent& other) {
+  low = low.cwiseMin(other.low);
+  high = high.cwiseMax(other.high);
+  largest_coordinate = std::max(largest_coordinate, other.largest_coordinate);
+}
+
+PolygonExtent extent_of(const ConvexPolygon2& polygon) {
+  PolygonExtent extent;
+  for (const auto& v : polygon.vertices) extent.add(v);
+  return extent;
+}
+
+bool extents_apart(const PolygonExtent& a, const PolygonExtent& b, double tolerance) {
+  return (a.low.array() > b.high.array() + tolerance).any() ||
+         (b.low.array() > a.high.array() + tolerance).any();
+}
+
+ClipTolerance default_tolerance(const PolygonExtent& joint) {
+  const double diagonal = joint.empty() ? 0.0 : (joint.high - joint.low).norm();
+  const double scale = std::max(joint.largest_coordinate, diagonal);
   return {kClipLengthRelative * scale, kClipAreaRelative * scale * scale};
+}
+
+ClipTolerance default_tolerance(const ConvexPolygon2& a, const ConvexPolygon2& b) {
+  PolygonExtent joint = extent_of(a);
+  joint.add(extent_of(b));
+  return default_tolerance(joint);
 }
 
 ConvexPolygon2 clip(const ConvexPolygon2& subject, const HalfPlane2& keep,
@@ -178,12 +184,7 @@ ConvexPolygon2 clip(const ConvexPolygon2& subject, const HalfPlane2& keep,
 ConvexPolygon2 intersect(const ConvexPolygon2& subject, const ConvexPolygon2& clipper,
                          const ClipTolerance& tolerance) {
   if (subject.vertices.size() < 3 || clipper.vertices.size() < 3) return {};
-  const Box2 s = bounding_box(subject);
-  const Box2 c = bounding_box(clipper);
-  if ((s.low.array() > c.high.array() + tolerance.length).any() ||
-      (c.low.array() > s.high.array() + tolerance.length).any()) {
-    return {};
-  }
+  if (extents_apart(extent_of(subject), extent_of(clipper), tolerance.length)) return {};
   ConvexPolygon2 result = subject;
   const size_t m = clipper.vertices.size();
   for (size_t k = 0; k < m && !result.empty(); ++k) {

@@ -74,10 +74,30 @@ struct ClipTolerance {
 inline constexpr double kClipLengthRelative = 1e-13;
 inline constexpr double kClipAreaRelative = 1e-13;
 
+// What default_tolerance needs of polygons: their joint bounding box and largest absolute
+// coordinate. Points added in any order give the same extent, to the bit.
+struct PolygonExtent {
+  Eigen::Vector2d low = Eigen::Vector2d::Constant(INFINITY);
+  Eigen::Vector2d high = Eigen::Vector2d::Constant(-INFINITY);
+  double largest_coordinate = 0.0;
+  bool empty() const { return !(low.x() <= high.x()); }
+  void add(const Eigen::Vector2d& point);
+  void add(const PolygonExtent& other);
+};
+
+PolygonExtent extent_of(const ConvexPolygon2& polygon);
+
+// Whether two extents' boxes lie apart by more than `tolerance`: their polygons then share
+// nothing (intersect's first test).
+bool extents_apart(const PolygonExtent& a, const PolygonExtent& b, double tolerance);
+
 // kClipLengthRelative x scale and kClipAreaRelative x scale^2, where scale is the larger of
 // the polygons' largest absolute coordinate and their joint bounding-box diagonal (rounding
 // grows with the coordinates, not only with the size).
 ClipTolerance default_tolerance(const ConvexPolygon2& a, const ConvexPolygon2& b);
+// The same from the polygons' joint extent (a beam's split takes it from the corners of the
+// facets it reaches, without building their outlines: forward/beam_split.cc).
+ClipTolerance default_tolerance(const PolygonExtent& joint);
 
 // Sutherland-Hodgman against one half-plane. Surviving sides keep their labels; the side
 // created along the clip line gets the half-plane's label.
