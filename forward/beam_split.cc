@@ -93,9 +93,11 @@ ProjectedFacet outline(const ReachingFacet& reaching, const std::vector<Eigen::V
   const size_t n = face.polygon.size();
   facet.polygon_mm.vertices.reserve(n);
   facet.polygon_mm.side_labels.reserve(n);
+  // The k-th corner of the outline: the facet's polygon, reversed for a front facet.
+  const auto corner_index = [&](size_t k) { return reaching.front ? n - 1 - k : k; };
   for (size_t k = 0; k < n; ++k) {
-    const size_t here = reaching.front ? n - 1 - k : k;
-    const size_t next = reaching.front ? (2 * n - 2 - k) % n : (k + 1) % n;
+    const size_t here = corner_index(k);
+    const size_t next = corner_index((k + 1) % n);
     facet.polygon_mm.vertices.push_back(corners[face.polygon[here]]);
     // The side between polygon[here] and polygon[next] is polygon side min(...) of the
     // original order (or the closing side n-1 -> 0).
