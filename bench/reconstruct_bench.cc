@@ -304,48 +304,13 @@ void set_brilliant_counters(benchmark::State& state, const ReconstructResult& fi
   state.counters["fit_s"] = fit.time_s;
 }
 
-struct BrilliantCase {
-  forward::Stone cad, truth;
-  std::vector<inverse::PhotoObservation> photos;
-  forward::StonePose pose;  // of the first photo
-  int true_traces = 0;
-};
-
-// The brilliant's facets off by up to max_deg and 20 um, the stone tilted 0.5 deg and
-// 58 um off centre; photos: the first on the rig's seat, the others turned by 22.5 deg
-// (half the 8-fold symmetry) each and seated again (0.3 deg, 50 um).
-BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
-  const calib::Rig rig = inverse::testing::lab_rig();
-  BrilliantCase c;
-  c.cad = inverse::testing::brilliant_8mm();
-  c.truth = inverse::testing::perturbed(c.cad, max_deg, 0.02, 10 + seed);
-  c.pose = inverse::testing::tilted_pose(rig, 0.5, 40.0 * seed, Eigen::Vector3d(0.05, -0.03, 0.0));
-  for (int k = 0; k < photos; ++k) {
-    const double turn_deg = 22.5 * k;
-    forward::StonePose pose = c.pose;
-    if (k > 0) {
-      pose = inverse::testing::tilted_pose(rig, 0.3, 70.0 * k + 40.0 * seed,
-                                           Eigen::Vector3d(-0.03, 0.04, 0.0));
-      pose.rig_from_stone_rotation =
-          pose.rig_from_stone_rotation *
-          Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    }
-    inverse::testing::SyntheticPhoto photo =
-        inverse::testing::synthetic_photo(c.truth, pose, rig, 0.1, 0.3, 0.3, seed + 100 * k);
-    photo.observation.turn_deg = turn_deg;
-    c.photos.push_back(photo.observation);
-    c.true_traces += photo.true_traces;
-  }
-  return c;
-}
-
 // The round brilliant (57 facets) from its CAD, facets off by up to 0.2 ... 0.5 deg and
 // 20 um, from one to four photos (docs/reconstruction.md, "The round brilliant").
 // Arguments: the perturbation (centidegrees), the seed, the number of photos.
 void BM_Brilliant_Synthetic(benchmark::State& state) {
-  const BrilliantCase c =
-      brilliant_case(0.01 * static_cast<double>(state.range(0)),
-                     static_cast<unsigned>(state.range(1)), static_cast<int>(state.range(2)));
+  const inverse::testing::BrilliantCase c = inverse::testing::brilliant_case(
+      0.01 * static_cast<double>(state.range(0)), static_cast<unsigned>(state.range(1)),
+      static_cast<int>(state.range(2)));
   ReconstructResult fit;
   for (auto _ : state) fit = inverse::reconstruct(c.cad, c.photos, ReconstructOptions{});
   set_brilliant_counters(state, fit,

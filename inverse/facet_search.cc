@@ -20,8 +20,20 @@ struct PhotoBeams {
   Eigen::Matrix3d base_rotation;
   double n_stone;
   std::vector<const PredictedBeam*> beams;
-  PixelGrid free_px;  // the free detections' pixels
+  PixelGrid free_px;                       // the free detections' pixels
+  std::vector<const DetectedTrace*> free;  // the same detections, in the grid's order
+  double log10_flux_scale = 0.0;
 };
+
+// The flux term of a beam landing on a detection, in decades: log10(detected / predicted)
+// less the photo's scale, only its positive part for a saturated detection (its flux is a
+// lower bound); 0 when either flux is unknown.
+double flux_disagreement(const PredictedBeam& beam, const DetectedTrace& detected,
+                         double log10_flux_scale) {
+  if (beam.flux_w <= 0.0 || detected.flux <= 0.0) return 0.0;
+  const double dlog10 = std::log10(detected.flux / beam.flux_w) - log10_flux_scale;
+  return detected.saturated ? std::max(dlog10, 0.0) : dlog10;
+}
 
 // How many beams land within landing_px of a free detection (each detection explains
 // one beam at most: the nearest), and the sum of their squared distances.
@@ -37,7 +49,11 @@ struct Score {
 
 Score score_normal(const std::vector<PhotoBeams>& photos,
                    std::vector<forward::Plane<double>>* planes, int facet,
-                   const Eigen::Vector3d& normal, double landing_px) {
+                   const Eigen::Vector3d& normal, double landing_px,
+                   const FacetSearchOptions& options) {
+  // A flux sigma is 1 / (2.5 sqrt(weight)) decades: one costs a centroid sigma squared.
+  const double px2_per_decade2 =
+      6.25 * options.flux_weight * options.centroid_sigma_px * options.centroid_sigma_px;
   (*planes)[facet].normal = normal;
   Score score;
   std::vector<int> taken;
@@ -52,9 +68,11 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
       double best_px = landing_px;
       const int best = p.free_px.nearest_below(pixel, landing_px, &best_px);
       if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
+      const double dlog10 = flux_disagreement(*beam, *p.free[best], p.log10_flux_scale);
+      if (options.flux_weight * dlog10 * dlog10 >= 1.0) continue;  // never matched
       taken.push_back(best);
       ++score.explained;
-      score.sum_squares_px2 += best_px * best_px;
+      score.sum_squares_px2 += best_px * best_px + px2_per_decade2 * dlog10 * dlog10;
     }
   }
   return score;
@@ -65,18 +83,24 @@ std::vector<PhotoBeams> beams_of_facet(const forward::Stone& cad, const FitParam
                                        int facet, const std::vector<PhotoObservation>& photos,
                                        const std::vector<std::vector<PredictedBeam>>& beams,
                                        const std::vector<std::vector<int>>& free_detections,
-                                       double cell_px) {
+                                       const FacetSearchOptions& options) {
   std::vector<PhotoBeams> facet_beams;
   for (std::size_t p = 0; p < photos.size(); ++p) {
     std::vector<Eigen::Vector2d> free_px;
-    for (int j : free_detections[p]) free_px.push_back(photos[p].detected[j].pixel);
+    std::vector<const DetectedTrace*> free;
+    for (int j : free_detections[p]) {
+      free_px.push_back(photos[p].detected[j].pixel);
+      free.push_back(&photos[p].detected[j]);
+    }
     PhotoBeams pb{&photos[p],
                   &parameters.seats[p],
                   &parameters.laser_tilts_rad[p],
                   seat_base_rotation(photos[p].rig, photos[p].turn_deg),
                   cad.material.refractive_index.at(photos[p].rig.laser.wavelength_nm),
                   {},
-                  PixelGrid(std::move(free_px), cell_px)};
+                  PixelGrid(std::move(free_px), options.coarse_landing_px),
+                  std::move(free),
+                  p < options.log10_flux_scales.size() ? options.log10_flux_scales[p] : 0.0};
     for (const PredictedBeam& beam : beams[p])
       if (std::find(beam.path.begin(), beam.path.end(), facet) != beam.path.end())
         pb.beams.push_back(&beam);
@@ -103,8 +127,10 @@ std::optional<FacetSearchResult> search_facet_normal(
     const std::vector<PhotoObservation>& photos,
     const std::vector<std::vector<PredictedBeam>>& beams,
     const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
-  const std::vector<PhotoBeams> facet_beams = beams_of_facet(
-      cad, parameters, facet, photos, beams, free_detections, options.coarse_landing_px);
+  FacetSearchOptions o = options;
+  if (o.log10_flux_scales.size() != photos.size()) o.flux_weight = 0.0;  // no scales: no flux
+  const std::vector<PhotoBeams> facet_beams =
+      beams_of_facet(cad, parameters, facet, photos, beams, free_detections, o);
   std::vector<forward::Plane<double>> planes = planes_in_stone(parameters);
   const Eigen::Vector3d current = planes[facet].normal;
   // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
@@ -130,7 +156,7 @@ std::optional<FacetSearchResult> search_facet_normal(
       const double u = i * step_rad, v = j * step_rad;
       if (u * u + v * v > max_rad * max_rad) continue;
       const Score s =
-          score_normal(facet_beams, &planes, facet, normal_at(u, v), options.coarse_landing_px);
+          score_normal(facet_beams, &planes, facet, normal_at(u, v), o.coarse_landing_px, o);
       if (s.explained > 0) coarse.push_back({s, u, v});
     }
   }
@@ -138,7 +164,7 @@ std::optional<FacetSearchResult> search_facet_normal(
       std::min<std::size_t>(coarse.size(), static_cast<std::size_t>(options.coarse_candidates));
   std::partial_sort(coarse.begin(), coarse.begin() + kept, coarse.end(), by_score);
 
-  const Score before = score_normal(facet_beams, &planes, facet, current, options.fine_landing_px);
+  const Score before = score_normal(facet_beams, &planes, facet, current, o.fine_landing_px, o);
   Candidate best{before, 0.0, 0.0};
   const double fine_rad = options.fine_step_deg * kRadPerDeg;
   const int m = static_cast<int>(std::round(step_rad / fine_rad));
@@ -148,7 +174,7 @@ std::optional<FacetSearchResult> search_facet_normal(
         const double u = coarse[c].u + i * fine_rad, v = coarse[c].v + j * fine_rad;
         if (u * u + v * v > max_rad * max_rad) continue;
         const Score s =
-            score_normal(facet_beams, &planes, facet, normal_at(u, v), options.fine_landing_px);
+            score_normal(facet_beams, &planes, facet, normal_at(u, v), o.fine_landing_px, o);
         if (s.better_than(best.score)) best = {s, u, v};
       }
     }

@@ -48,6 +48,18 @@ struct FacetSearchOptions {
   // facet's ~100 pairs of beams and the fine grids' correlated normals, the brilliant
   // fits of docs/reconstruction.md are the check.
   double closer_by_px2 = 0.81;
+  // Flux agreement, as the matcher weighs it (inverse/correspondence.h): flux_weight per
+  // decade^2 of log10(detected / predicted flux) - the photo's log10_flux_scales entry, 0
+  // (or no scales) for positions alone. A beam whose flux cost reaches 1 would never be
+  // matched, so it lands nowhere; below that its flux disagreement adds to its squared
+  // distance at the rate of a centroid's sigma per flux sigma (1 / (2.5 sqrt(weight))
+  // decades, supported_flux_weight). Positions alone cannot tell a facet's true path from
+  // a sibling path split off at an edge, landing as close: the sibling, a sliver, carries
+  // a third of the detected flux (a brilliant's upper girdle facet, docs/reconstruction.md),
+  // and a chance landing on a bright detection is off by decades.
+  double flux_weight = 0.0;
+  std::vector<double> log10_flux_scales;  // per photo
+  double centroid_sigma_px = 0.3;         // ReconstructOptions::min_sigma_px
 };
 
 struct FacetSearchResult {

@@ -32,9 +32,10 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 // distances are off, large against the tracer's rounding.
 constexpr double kDistanceStepMm = 2e-3;
 // Rounds with the distances free (and the beams' distance slopes), after the matching
-// rounds have settled with the distances held. One: a second moved the distances further
-// (slopes of slivers are not linear over 10 um) and cost 3 s more on a brilliant.
-constexpr int kDistanceRounds = 1;
+// rounds have settled with the distances held. Two: the slopes of slivers are linear only
+// over a few um, and a brilliant whose one round ended before its fit converged kept its
+// residuals at twice their noise (docs/reconstruction.md, Rounds).
+constexpr int kDistanceRounds = 2;
 // The cut stage's final gate (cut+facets): a brilliant's facets off by 0.1 deg on their own
 // move its deep traces by several pixels from where any cut puts them; with the usual 3 px
 // the cut stage matched 78-130 of ~530 traces and landed 0.3-0.5 deg off, with 10 px
@@ -327,6 +328,17 @@ std::vector<MatchedTrace> avoiding(const std::vector<MatchedTrace>& matches,
   return kept;
 }
 
+// "normal of crown_1, distance of table, ...": the held blocks, for the progress log.
+std::string held_blocks(const forward::Stone& cad, const HeldFacets& held) {
+  std::string names;
+  auto add = [&](const char* block, int facet) {
+    names += (names.empty() ? "" : ", ") + std::string(block) + cad.facets[facet].name;
+  };
+  for (int facet : held.normals) add("normal of ", facet);
+  for (int facet : held.distances) add("distance of ", facet);
+  return names;
+}
+
 // Facets no trace constrains, or locked onto wrong ones, get a direct search
 // (inverse/facet_search.h) from the current fit; returns how many moved.
 int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>& photos,
@@ -340,11 +352,15 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
   for (const SearchedFacet& s : searched) searched_set.insert(s.facet);
   const std::vector<std::vector<int>> free =
       free_detections_for(searched_set, matches.matched, photos);
+  FacetSearchOptions search_options;
+  search_options.flux_weight = state->flux_weight;
+  search_options.log10_flux_scales = state->flux_scales;
+  search_options.centroid_sigma_px = options.min_sigma_px;
   int moved = 0;
   for (const SearchedFacet& s : searched) {
     if (beams.empty()) beams = simulate(cad, state->parameters, photos, options);
-    const std::optional<FacetSearchResult> found = search_facet_normal(
-        cad, state->parameters, s.facet, photos, beams, free, FacetSearchOptions{});
+    const std::optional<FacetSearchResult> found =
+        search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, search_options);
     if (!found) continue;
     state->parameters.normals_in_stone[s.facet] = found->normal_in_stone;
     beams.clear();  // the moved facet changes the other facets' beams
@@ -581,7 +597,7 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
           search_with_distances = false;
           if (search_facets(cad, photos, matches, options, &state, progress) > 0) {
             previous.clear();
-            distance_rounds = 0;  // one more distance round, to match and fit what moved
+            distance_rounds = 0;  // the distance rounds again, to match and fit what moved
             continue;
           }
         }
@@ -631,7 +647,8 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
     const SolveOutcome outcome = solve(setup, matches.matched, &parameters, &covariance);
     result.solver_iterations += outcome.iterations;
     progress("held " + std::to_string(setup.held.size()) +
-             " parameter blocks the photos do not determine at their CAD value");
+             " parameter blocks the photos do not determine at their CAD value: " +
+             held_blocks(cad, setup.held));
   }
 
   // The final state: re-simulated, matched with the last gate, reported.

@@ -122,7 +122,10 @@ FitParameters with_facet_turned(const forward::Stone& stone, int facet) {
 // The normal at which the beams of the traces' own paths land on them (to the 0.01 deg
 // fine grid) explains no more, and is taken when it is closer by more than closer_by_px2
 // (0.81 px^2): from 0.75 px off (1.125 px^2 in sum), not from 0.4 px (0.32 px^2 in sum,
-// less than the margin whatever the other normal reaches). One photo.
+// less than the margin whatever the other normal reaches). One photo. With flux agreement
+// (weight 1.3 per decade^2, a flux sigma of 0.35 decades) 0.4 px is enough when the held
+// detections are 5 times brighter than the beams that hold them: 0.7 decades, 2 flux sigmas,
+// count as 2 centroid sigmas (0.36 px^2 each at 0.3 px), and the two then sum to 1.04 px^2.
 TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
   const calib::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::chaton_8mm();
@@ -136,32 +139,33 @@ TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
   const Eigen::Vector3d true_normal = truth.facets[f].normal_in_stone;
   const std::vector<std::vector<PredictedBeam>> beams = {
       predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction)};
-  std::vector<Eigen::Vector2d> true_traces_px, held_px;
+  std::vector<DetectedTrace> true_traces, held;
   for (const PredictedBeam& b : beams[0]) {
     if (!meets(b, facet)) continue;
     const auto same = std::find_if(
         true_beams.begin(), true_beams.end(),
         [&](const PredictedBeam& t) { return t.path == b.path && t.events == b.events; });
-    if (same != true_beams.end() && (same->pixel - b.pixel).norm() > 5.0 &&
-        true_traces_px.size() < 2)
-      true_traces_px.push_back(same->pixel);
-    else if (held_px.size() < 2)
-      held_px.push_back(b.pixel);
+    // Detected at the flux predicted at the current normal, as the fit compares them.
+    if (same != true_beams.end() && (same->pixel - b.pixel).norm() > 5.0 && true_traces.size() < 2)
+      true_traces.push_back({same->pixel, 0.0, b.flux_w, false, {}});
+    else if (held.size() < 2)
+      held.push_back({b.pixel, 0.0, b.flux_w, false, {}});
   }
-  ASSERT_EQ(true_traces_px.size(), 2u);
-  ASSERT_EQ(held_px.size(), 2u);
-  auto search = [&](double held_off_px) {
+  ASSERT_EQ(true_traces.size(), 2u);
+  ASSERT_EQ(held.size(), 2u);
+  auto search = [&](double held_off_px, double held_flux_factor = 1.0, double flux_weight = 0.0) {
     PhotoObservation photo;
     photo.rig = rig;
-    auto detect = [&](const Eigen::Vector2d& px) {
-      DetectedTrace d;
-      d.pixel = px;
+    photo.detected = true_traces;
+    for (DetectedTrace d : held) {
+      d.pixel += Eigen::Vector2d(0.0, held_off_px);
+      d.flux *= held_flux_factor;
       photo.detected.push_back(d);
-    };
-    for (const Eigen::Vector2d& px : true_traces_px) detect(px);
-    for (const Eigen::Vector2d& px : held_px) detect(px + Eigen::Vector2d(0.0, held_off_px));
-    return search_facet_normal(truth, off, facet, {photo}, beams, {{0, 1, 2, 3}},
-                               FacetSearchOptions{});
+    }
+    FacetSearchOptions options;
+    options.flux_weight = flux_weight;
+    options.log10_flux_scales = {0.0};
+    return search_facet_normal(truth, off, facet, {photo}, beams, {{0, 1, 2, 3}}, options);
   };
   const std::optional<FacetSearchResult> found = search(0.75);
   ASSERT_TRUE(found.has_value()) << truth.facets[f].name;
@@ -174,6 +178,102 @@ TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
                           found->normal_in_stone[2]);
   EXPECT_LT(testing::angle_deg(n, true_normal), 0.015);  // the 0.01 deg grid, diagonally
   EXPECT_FALSE(search(0.4).has_value());
+  const double flux_weight = 1.0 / std::pow(2.5 * 0.35, 2);
+  EXPECT_FALSE(search(0.4, 1.0, flux_weight).has_value());  // fluxes agree: positions decide
+  const std::optional<FacetSearchResult> by_flux = search(0.4, 5.0, flux_weight);
+  ASSERT_TRUE(by_flux.has_value());
+  const Eigen::Vector3d n_by_flux(by_flux->normal_in_stone[0], by_flux->normal_in_stone[1],
+                                  by_flux->normal_in_stone[2]);
+  EXPECT_LT(testing::angle_deg(n_by_flux, true_normal), 0.015);
+  EXPECT_FALSE(search(0.4, 3.0, flux_weight).has_value());  // 0.48 decades: 0.65 px^2 in all
+}
+
+// The facet's beams of a stone predicted with `parameters`, each with its pixel and flux.
+std::vector<PredictedBeam> beams_of(const forward::Stone& stone, const FitParameters& parameters,
+                                    int facet, const calib::Rig& rig) {
+  std::vector<PredictedBeam> of_facet;
+  for (const PredictedBeam& b : predict_traces(stone_from_parameters(stone, parameters),
+                                               rig.stone_pose, rig, PredictionOptions{}))
+    if (meets(b, facet)) of_facet.push_back(b);
+  return of_facet;
+}
+
+DetectedTrace detection_of(const PredictedBeam& beam, double flux_factor, bool saturated) {
+  DetectedTrace d;
+  d.pixel = beam.pixel;
+  d.flux = flux_factor * beam.flux_w;
+  d.saturated = saturated;
+  return d;
+}
+
+// Crown facet 1 of a chaton 0.6 deg off its truth. The photo has its beams' true traces, and
+// decoys: the traces its beams would make were it turned 0.6 deg from the truth in a
+// direction across the error (0.85 deg from the current normal), one more
+// of them than of the true ones. By position alone the decoys win. Their fluxes are a
+// hundred times the beams' (2 decades: a flux cost of 2.6 at a 0.35 decade flux sigma,
+// where 1 is never matched), so with flux agreement they explain nothing, and the search
+// goes to the truth. A saturated decoy's flux is a lower bound: 100x brighter still
+// disagrees, but 100x dimmer does not, and the decoys win again. The predicted fluxes are
+// those at the current normal, as in the fit; the photo's flux scale is 0.
+TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
+  const calib::Rig rig = testing::lab_rig();
+  const forward::Stone truth = testing::chaton_8mm();
+  const int facet = facet_named(truth, "crown_1");
+  ASSERT_GE(facet, 0);
+  const std::size_t f = static_cast<std::size_t>(facet);
+  const Eigen::Vector3d true_normal = truth.facets[f].normal_in_stone;
+  const FitParameters off = with_facet_turned(truth, facet);
+  FitParameters decoy = initial_parameters(truth, 1);
+  const Eigen::Vector3d decoy_normal =
+      Eigen::AngleAxisd(-0.6 * M_PI / 180.0, true_normal.cross(true_normal.unitOrthogonal())) *
+      true_normal;
+  decoy.normals_in_stone[f] = {decoy_normal.x(), decoy_normal.y(), decoy_normal.z()};
+  const std::vector<std::vector<PredictedBeam>> beams = {
+      predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, PredictionOptions{})};
+  const std::vector<PredictedBeam> current = beams_of(truth, off, facet, rig);
+  const std::vector<PredictedBeam> true_beams =
+      beams_of(truth, initial_parameters(truth, 1), facet, rig);
+  const std::vector<PredictedBeam> decoy_beams = beams_of(truth, decoy, facet, rig);
+  // The predicted flux of the current beam on the same path.
+  auto current_flux = [&](const PredictedBeam& b) {
+    const auto same = std::find_if(current.begin(), current.end(), [&](const PredictedBeam& c) {
+      return c.path == b.path && c.events == b.events;
+    });
+    return same == current.end() ? 0.0 : same->flux_w;
+  };
+  auto search = [&](double decoy_flux_factor, bool saturated, double flux_weight) {
+    PhotoObservation photo;
+    photo.rig = rig;
+    std::size_t true_traces = 0;
+    for (const PredictedBeam& b : true_beams) {
+      if (current_flux(b) <= 0.0 || true_traces == 3) continue;
+      photo.detected.push_back(detection_of(b, current_flux(b) / b.flux_w, false));
+      ++true_traces;
+    }
+    for (const PredictedBeam& b : decoy_beams) {
+      if (current_flux(b) <= 0.0 || photo.detected.size() == 2 * true_traces + 1) continue;
+      photo.detected.push_back(
+          detection_of(b, decoy_flux_factor * current_flux(b) / b.flux_w, saturated));
+    }
+    EXPECT_EQ(true_traces, 3u);
+    EXPECT_EQ(photo.detected.size(), 7u);
+    std::vector<int> all(photo.detected.size());
+    for (std::size_t j = 0; j < all.size(); ++j) all[j] = static_cast<int>(j);
+    FacetSearchOptions options;
+    options.flux_weight = flux_weight;
+    options.log10_flux_scales = {0.0};
+    const std::optional<FacetSearchResult> found =
+        search_facet_normal(truth, off, facet, {photo}, beams, {all}, options);
+    if (!found) return Eigen::Vector3d(0.0, 0.0, 0.0);
+    return Eigen::Vector3d(found->normal_in_stone[0], found->normal_in_stone[1],
+                           found->normal_in_stone[2]);
+  };
+  const double flux_weight = 1.0 / std::pow(2.5 * 0.35, 2);
+  // Within the 0.01 deg grid, diagonally.
+  EXPECT_LT(testing::angle_deg(search(100.0, false, flux_weight), true_normal), 0.015);
+  EXPECT_LT(testing::angle_deg(search(100.0, false, 0.0), decoy_normal), 0.015);
+  EXPECT_LT(testing::angle_deg(search(100.0, true, flux_weight), true_normal), 0.015);
+  EXPECT_LT(testing::angle_deg(search(0.01, true, flux_weight), decoy_normal), 0.015);
 }
 
 // Two wrong facets of a brilliant holding each other's traces, as the fit left lower

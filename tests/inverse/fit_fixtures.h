@@ -9,6 +9,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "calib/rig.h"
 #include "calib/rig_json.h"
@@ -142,6 +143,41 @@ inline double worst_rig_normal_error_deg(const ReconstructResult& fit, const for
     worst = std::max(worst, angle_deg(fitted, real));
   }
   return worst;
+}
+
+// A round brilliant photographed as in docs/reconstruction.md ("The round brilliant") and
+// BM_Brilliant_Synthetic: its facets off its CAD by up to max_deg and 20 um, the stone
+// tilted 0.5 deg and 58 um off centre; photos: the first on the rig's seat, the others
+// turned by 22.5 deg (half the 8-fold symmetry) each and seated again (0.3 deg, 50 um).
+// Synthetic detections: 0.1 px noise, 30 % missing, 30 % spurious.
+struct BrilliantCase {
+  forward::Stone cad, truth;
+  std::vector<PhotoObservation> photos;
+  forward::StonePose pose;  // of the first photo
+  int true_traces = 0;
+};
+
+inline BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
+  const calib::Rig rig = lab_rig();
+  BrilliantCase c;
+  c.cad = brilliant_8mm();
+  c.truth = perturbed(c.cad, max_deg, 0.02, 10 + seed);
+  c.pose = tilted_pose(rig, 0.5, 40.0 * seed, Eigen::Vector3d(0.05, -0.03, 0.0));
+  for (int k = 0; k < photos; ++k) {
+    const double turn_deg = 22.5 * k;
+    forward::StonePose pose = c.pose;
+    if (k > 0) {
+      pose = tilted_pose(rig, 0.3, 70.0 * k + 40.0 * seed, Eigen::Vector3d(-0.03, 0.04, 0.0));
+      pose.rig_from_stone_rotation =
+          pose.rig_from_stone_rotation *
+          Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    SyntheticPhoto photo = synthetic_photo(c.truth, pose, rig, 0.1, 0.3, 0.3, seed + 100 * k);
+    photo.observation.turn_deg = turn_deg;
+    c.photos.push_back(photo.observation);
+    c.true_traces += photo.true_traces;
+  }
+  return c;
 }
 
 }  // namespace facetlab::inverse::testing

@@ -193,6 +193,34 @@ TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
   }
 }
 
+// Issue 6's brilliant target from more photos than one (docs/reconstruction.md, "The round
+// brilliant"): three photos of the stone turned by 22.5 deg each, facets off by up to
+// 0.5 deg, put every facet within 0.05 deg and hold none. The hard seed: upper girdle
+// facet 9 is seen by three detected traces, and with one distance round the fit left them
+// 0.34-0.84 px off and the facet 0.053 deg; the second round (re-simulated, fresh distance
+// slopes) brings it to 0.009 deg.
+TEST(ReconstructReleaseOnly, BrilliantFromThreeTurnedPhotosEveryFacet) {
+  const testing::BrilliantCase c = testing::brilliant_case(0.5, 1, 3);
+  const ReconstructResult fit = reconstruct(c.cad, c.photos, ReconstructOptions{});
+  EXPECT_LT(compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose).worst_normal_deg, 0.05);
+  for (const FittedParameter& p : fit.parameters)
+    EXPECT_TRUE(p.determined || p.name.find(".slope_dev_deg") == std::string::npos) << p.name;
+}
+
+// A fit that ends converged leaves the detector's noise: 0.1 px per axis in the synthetic
+// photos, so 0.14 px rms for the right model and matches, and what the centroids' linear
+// distance slopes miss on top. Three photos at 0.5 deg, seed 3, every match of the final
+// round right: with one distance round its fit stopped before it converged, at 0.37 px
+// rms with 1604 traces matched of 2111 (the second round re-linearises the slivers'
+// centroids about the distances the first reached).
+TEST(ReconstructReleaseOnly, BrilliantFromThreePhotosConvergesToTheDetectorNoise) {
+  const testing::BrilliantCase c = testing::brilliant_case(0.5, 3, 3);
+  const ReconstructResult fit = reconstruct(c.cad, c.photos, ReconstructOptions{});
+  EXPECT_LT(fit.rms_px, 0.2);
+  EXPECT_GT(fit.matched, 0.9 * c.true_traces);
+  EXPECT_LT(compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose).worst_normal_deg, 0.05);
+}
+
 TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {
   const calib::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
