@@ -35,6 +35,22 @@ double flux_disagreement(const PredictedBeam& beam, const DetectedTrace& detecte
   return detected.saturated ? std::max(dlog10, 0.0) : dlog10;
 }
 
+// How flux disagreement counts (FacetSearchOptions::flux_weight): a beam whose flux cost,
+// weight x dlog10^2, reaches 1 lands nowhere; below that it adds px2_per_decade2 x
+// dlog10^2 to the beam's squared distance.
+struct FluxTerm {
+  double weight = 0.0;  // per decade^2; 0: positions alone
+  double px2_per_decade2 = 0.0;
+};
+
+// No flux term without a flux scale for every photo.
+FluxTerm flux_term(const FacetSearchOptions& options, std::size_t photos) {
+  if (options.log10_flux_scales.size() != photos) return {};
+  // A flux sigma is 1 / (2.5 sqrt(weight)) decades: one costs a centroid sigma squared.
+  return {options.flux_weight,
+          6.25 * options.flux_weight * options.centroid_sigma_px * options.centroid_sigma_px};
+}
+
 // How many beams land within landing_px of a free detection (each detection explains
 // one beam at most: the nearest), and the sum of their squared distances.
 struct Score {
@@ -49,11 +65,7 @@ struct Score {
 
 Score score_normal(const std::vector<PhotoBeams>& photos,
                    std::vector<forward::Plane<double>>* planes, int facet,
-                   const Eigen::Vector3d& normal, double landing_px,
-                   const FacetSearchOptions& options) {
-  // A flux sigma is 1 / (2.5 sqrt(weight)) decades: one costs a centroid sigma squared.
-  const double px2_per_decade2 =
-      6.25 * options.flux_weight * options.centroid_sigma_px * options.centroid_sigma_px;
+                   const Eigen::Vector3d& normal, double landing_px, const FluxTerm& flux) {
   (*planes)[facet].normal = normal;
   Score score;
   std::vector<int> taken;
@@ -69,10 +81,10 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
       const int best = p.free_px.nearest_below(pixel, landing_px, &best_px);
       if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
       const double dlog10 = flux_disagreement(*beam, *p.free[best], p.log10_flux_scale);
-      if (options.flux_weight * dlog10 * dlog10 >= 1.0) continue;  // never matched
+      if (flux.weight * dlog10 * dlog10 >= 1.0) continue;  // never matched
       taken.push_back(best);
       ++score.explained;
-      score.sum_squares_px2 += best_px * best_px + px2_per_decade2 * dlog10 * dlog10;
+      score.sum_squares_px2 += best_px * best_px + flux.px2_per_decade2 * dlog10 * dlog10;
     }
   }
   return score;
@@ -127,10 +139,9 @@ std::optional<FacetSearchResult> search_facet_normal(
     const std::vector<PhotoObservation>& photos,
     const std::vector<std::vector<PredictedBeam>>& beams,
     const std::vector<std::vector<int>>& free_detections, const FacetSearchOptions& options) {
-  FacetSearchOptions o = options;
-  if (o.log10_flux_scales.size() != photos.size()) o.flux_weight = 0.0;  // no scales: no flux
+  const FluxTerm flux = flux_term(options, photos.size());
   const std::vector<PhotoBeams> facet_beams =
-      beams_of_facet(cad, parameters, facet, photos, beams, free_detections, o);
+      beams_of_facet(cad, parameters, facet, photos, beams, free_detections, options);
   std::vector<forward::Plane<double>> planes = planes_in_stone(parameters);
   const Eigen::Vector3d current = planes[facet].normal;
   // A tangent basis at the current normal; a grid point (u, v) in rad is the normal
@@ -155,8 +166,8 @@ std::optional<FacetSearchResult> search_facet_normal(
     for (int j = -n; j <= n; ++j) {
       const double u = i * step_rad, v = j * step_rad;
       if (u * u + v * v > max_rad * max_rad) continue;
-      const Score s =
-          score_normal(facet_beams, &planes, facet, normal_at(u, v), o.coarse_landing_px, o);
+      const Score s = score_normal(facet_beams, &planes, facet, normal_at(u, v),
+                                   options.coarse_landing_px, flux);
       if (s.explained > 0) coarse.push_back({s, u, v});
     }
   }
@@ -164,7 +175,8 @@ std::optional<FacetSearchResult> search_facet_normal(
       std::min<std::size_t>(coarse.size(), static_cast<std::size_t>(options.coarse_candidates));
   std::partial_sort(coarse.begin(), coarse.begin() + kept, coarse.end(), by_score);
 
-  const Score before = score_normal(facet_beams, &planes, facet, current, o.fine_landing_px, o);
+  const Score before =
+      score_normal(facet_beams, &planes, facet, current, options.fine_landing_px, flux);
   Candidate best{before, 0.0, 0.0};
   const double fine_rad = options.fine_step_deg * kRadPerDeg;
   const int m = static_cast<int>(std::round(step_rad / fine_rad));
@@ -173,8 +185,8 @@ std::optional<FacetSearchResult> search_facet_normal(
       for (int j = -m; j <= m; ++j) {
         const double u = coarse[c].u + i * fine_rad, v = coarse[c].v + j * fine_rad;
         if (u * u + v * v > max_rad * max_rad) continue;
-        const Score s =
-            score_normal(facet_beams, &planes, facet, normal_at(u, v), o.fine_landing_px, o);
+        const Score s = score_normal(facet_beams, &planes, facet, normal_at(u, v),
+                                     options.fine_landing_px, flux);
         if (s.better_than(best.score)) best = {s, u, v};
       }
     }
