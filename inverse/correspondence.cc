@@ -93,16 +93,6 @@ double median(std::vector<double> values) {
   return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + mid));
 }
 
-// log10(detected / predicted) - scale in decades; one-sided for a saturated detection
-// (its flux is a lower bound, so only a detection brighter than predicted disagrees).
-// 0 when either flux is unknown.
-double flux_disagreement_decades(const PredictedTrace& p, const DetectedTrace& d,
-                                 double log10_flux_scale) {
-  if (p.flux_w <= 0 || d.flux <= 0) return 0;
-  const double delta = std::log10(d.flux) - std::log10(p.flux_w) - log10_flux_scale;
-  return d.saturated ? std::max(delta, 0.0) : delta;
-}
-
 double nearest_angle_rad(double a, const std::vector<double>& others) {
   double best = M_PI;
   for (double b : others) best = std::min(best, std::fabs(std::remainder(a - b, 2 * M_PI)));
@@ -121,7 +111,7 @@ double protrusion_disagreement_rad(const std::vector<double>& a, const std::vect
 
 double flux_cost(const PredictedTrace& p, const DetectedTrace& d, const CostModel& m) {
   if (m.flux_weight == 0) return 0;
-  const double delta = flux_disagreement_decades(p, d, m.log10_flux_scale);
+  const double delta = flux_disagreement_decades(p.flux_w, d, m.log10_flux_scale);
   return m.flux_weight * delta * delta;
 }
 
@@ -533,6 +523,13 @@ std::optional<double> residual_sigma_px(const std::vector<PredictedTrace>& predi
 }
 
 }  // namespace
+
+double flux_disagreement_decades(double predicted_flux_w, const DetectedTrace& d,
+                                 double log10_flux_scale) {
+  if (predicted_flux_w <= 0 || d.flux <= 0) return 0;
+  const double delta = std::log10(d.flux) - std::log10(predicted_flux_w) - log10_flux_scale;
+  return d.saturated ? std::max(delta, 0.0) : delta;
+}
 
 MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
                          const std::vector<DetectedTrace>& detected, const MatchOptions& options) {

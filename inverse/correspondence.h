@@ -119,6 +119,12 @@ struct MatchResult {
   bool local_model_rejected = false;
 };
 
+// The flux term of a pair, in decades: log10(detected / predicted flux) -
+// log10_flux_scale, one-sided for a saturated detection (its flux is a lower bound, so only
+// a detection brighter than predicted disagrees); 0 when either flux is unknown (<= 0).
+double flux_disagreement_decades(double predicted_flux_w, const DetectedTrace& d,
+                                 double log10_flux_scale);
+
 // Throws InputError on non-finite pixels, fluxes, sigmas or angles, negative sigma_px, or
 // invalid options.
 MatchResult match_traces(const std::vector<PredictedTrace>& predicted,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "inverse/correspondence.h"
 #include "inverse/pixel_grid.h"
 #include "inverse/trace_cost.h"
 
@@ -24,16 +25,6 @@ struct PhotoBeams {
   std::vector<const DetectedTrace*> free;  // the same detections, in the grid's order
   double log10_flux_scale = 0.0;
 };
-
-// The flux term of a beam landing on a detection, in decades: log10(detected / predicted)
-// less the photo's scale, only its positive part for a saturated detection (its flux is a
-// lower bound); 0 when either flux is unknown.
-double flux_disagreement(const PredictedBeam& beam, const DetectedTrace& detected,
-                         double log10_flux_scale) {
-  if (beam.flux_w <= 0.0 || detected.flux <= 0.0) return 0.0;
-  const double dlog10 = std::log10(detected.flux / beam.flux_w) - log10_flux_scale;
-  return detected.saturated ? std::max(dlog10, 0.0) : dlog10;
-}
 
 // How flux disagreement counts (FacetSearchOptions::flux_weight): a beam whose flux cost,
 // weight x dlog10^2, reaches 1 lands nowhere; below that it adds px2_per_decade2 x
@@ -80,7 +71,8 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
       double best_px = landing_px;
       const int best = p.free_px.nearest_below(pixel, landing_px, &best_px);
       if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
-      const double dlog10 = flux_disagreement(*beam, *p.free[best], p.log10_flux_scale);
+      const double dlog10 =
+          flux_disagreement_decades(beam->flux_w, *p.free[best], p.log10_flux_scale);
       if (flux.weight * dlog10 * dlog10 >= 1.0) continue;  // never matched
       taken.push_back(best);
       ++score.explained;

@@ -76,6 +76,26 @@ struct BruteForce {
 
 // ---- (a) optimality against exhaustive search ----
 
+// A detection twice as bright as its beam predicts, at the photo's scale of 3.7e7 units
+// per watt, disagrees by log10(2) decades; half as bright, by -log10(2), except when
+// saturated: its flux is then a lower bound and agrees. Unknown fluxes (<= 0) never
+// disagree.
+TEST(FluxDisagreement, IsTheLogRatioLessTheScaleOneSidedWhenSaturated) {
+  const double scale = std::log10(3.7e7);
+  DetectedTrace d;
+  d.flux = 2.0 * 3.7e7 * 1e-6;
+  EXPECT_NEAR(flux_disagreement_decades(1e-6, d, scale), std::log10(2.0), 1e-12);
+  d.flux = 0.5 * 3.7e7 * 1e-6;
+  EXPECT_NEAR(flux_disagreement_decades(1e-6, d, scale), -std::log10(2.0), 1e-12);
+  d.saturated = true;
+  EXPECT_EQ(flux_disagreement_decades(1e-6, d, scale), 0.0);
+  d.flux = 2.0 * 3.7e7 * 1e-6;
+  EXPECT_NEAR(flux_disagreement_decades(1e-6, d, scale), std::log10(2.0), 1e-12);
+  EXPECT_EQ(flux_disagreement_decades(0.0, d, scale), 0.0);
+  d.flux = 0.0;
+  EXPECT_EQ(flux_disagreement_decades(1e-6, d, scale), 0.0);
+}
+
 TEST(MatchTraces, HungarianEqualsExhaustiveSearchOnSmallProblems) {
   std::mt19937 rng(20261213);
   std::uniform_real_distribution<double> position(0, 60), unit(0, 1), angle(-M_PI, M_PI);
