@@ -43,6 +43,8 @@ void check_inputs(const std::vector<PredictedTrace>& predicted,
     const std::string place = "predicted trace " + std::to_string(i);
     require(predicted[i].pixel.allFinite(), place, "pixel is not finite");
     require(std::isfinite(predicted[i].flux_w), place, "flux_w is not finite");
+    require(std::isfinite(predicted[i].log10_flux_sigma) && predicted[i].log10_flux_sigma >= 0,
+            place, "log10_flux_sigma must be finite and >= 0");
     check_angles(predicted[i].protrusion_angles_rad, place);
   }
   for (std::size_t j = 0; j < detected.size(); ++j) {
@@ -110,9 +112,7 @@ double protrusion_disagreement_rad(const std::vector<double>& a, const std::vect
 }
 
 double flux_cost(const PredictedTrace& p, const DetectedTrace& d, const CostModel& m) {
-  if (m.flux_weight == 0) return 0;
-  const double delta = flux_disagreement_decades(p.flux_w, d, m.log10_flux_scale);
-  return m.flux_weight * delta * delta;
+  return pair_flux_cost(m.flux_weight, p.flux_w, p.log10_flux_sigma, d, m.log10_flux_scale);
 }
 
 double pair_cost(const PredictedTrace& p, const DetectedTrace& d, double residual_px,
@@ -529,6 +529,15 @@ double flux_disagreement_decades(double predicted_flux_w, const DetectedTrace& d
   if (predicted_flux_w <= 0 || d.flux <= 0) return 0;
   const double delta = std::log10(d.flux) - std::log10(predicted_flux_w) - log10_flux_scale;
   return d.saturated ? std::max(delta, 0.0) : delta;
+}
+
+double pair_flux_cost(double flux_weight, double predicted_flux_w, double log10_flux_sigma,
+                      const DetectedTrace& d, double log10_flux_scale) {
+  if (!(flux_weight > 0) || predicted_flux_w <= 0 || d.flux <= 0) return 0;
+  const double dlog10 = flux_disagreement_decades(predicted_flux_w, d, log10_flux_scale);
+  // s^2 / sigma^2, with sigma^2 = 1 / (6.25 flux_weight).
+  const double widening = 1 + 6.25 * flux_weight * log10_flux_sigma * log10_flux_sigma;
+  return flux_weight / widening * dlog10 * dlog10 + std::log(widening) / 6.25;
 }
 
 MatchResult match_traces(const std::vector<PredictedTrace>& predicted,

@@ -37,7 +37,9 @@
 // 5. Global assignment (dlib's Hungarian solver) on the residuals after the displacement
 //    model. Cost of a pair, in units where leaving a predicted and a detected trace both
 //    unmatched costs 1 (the gate cost):
-//      (residual / effective_gate)^2 + flux_weight * dlog10^2 + protrusion_weight * dangle^2
+//      (residual / effective_gate)^2 + flux + protrusion_weight * dangle^2
+//    flux = pair_flux_cost(flux_weight, the prediction's flux and log10_flux_sigma, the
+//    detection, scale), flux_weight * dlog10^2 for a prediction whose flux is exact.
 //    dlog10 = log10(detected / predicted flux) - log10_flux_scale, one-sided (only
 //    positive values count) for a saturated detection, whose flux is a lower bound; no
 //    flux term when either flux is <= 0. dangle (rad) = mean distance of each protrusion
@@ -65,7 +67,11 @@ namespace facetlab::inverse {
 
 struct PredictedTrace {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
-  double flux_w = 0;                          // <= 0: unknown, no flux term
+  double flux_w = 0;  // <= 0: unknown, no flux term
+  // The prediction's own flux uncertainty (decades, >= 0), beyond the spread that
+  // MatchOptions::flux_weight stands for: a beam whose flux the facet distances move
+  // steeply (a sliver) is judged more leniently (pair_flux_cost).
+  double log10_flux_sigma = 0;
   std::vector<double> protrusion_angles_rad;  // in the image, from +u toward +v; may be empty
 };
 
@@ -125,8 +131,23 @@ struct MatchResult {
 double flux_disagreement_decades(double predicted_flux_w, const DetectedTrace& d,
                                  double log10_flux_scale);
 
-// Throws InputError on non-finite pixels, fluxes, sigmas or angles, negative sigma_px, or
-// invalid options.
+// The flux cost of a pair, in the matcher's units, for fluxes that disagree by dlog10 =
+// flux_disagreement_decades(predicted_flux_w, d, log10_flux_scale) decades.
+// flux_weight is 1 / (2.5 sigma)^2 for a spread of sigma decades between predicted and
+// detected fluxes (inverse/flux_agreement.h); a prediction whose own flux is uncertain by
+// log10_flux_sigma widens it to s^2 = sigma^2 + log10_flux_sigma^2. The cost is the
+// negative log-likelihood of dlog10 under N(0, s^2), less that of an exact prediction at
+// no disagreement, scaled so that an exact prediction costs flux_weight dlog10^2:
+//   dlog10^2 / (2.5 s)^2 + ln(s^2 / sigma^2) / 2.5^2.
+// The second term is what a broad prediction pays for explaining less: without it a
+// sliver beam whose flux the distances move by decades would take any detection near it
+// from a beam whose flux agrees (docs/reconstruction.md). 0 when flux_weight is 0 or
+// either flux is unknown (<= 0).
+double pair_flux_cost(double flux_weight, double predicted_flux_w, double log10_flux_sigma,
+                      const DetectedTrace& d, double log10_flux_scale);
+
+// Throws InputError on non-finite pixels, fluxes, sigmas or angles, negative sigma_px or
+// log10_flux_sigma, or invalid options.
 MatchResult match_traces(const std::vector<PredictedTrace>& predicted,
                          const std::vector<DetectedTrace>& detected,
                          const MatchOptions& options = {});

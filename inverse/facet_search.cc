@@ -26,20 +26,20 @@ struct PhotoBeams {
   double log10_flux_scale = 0.0;
 };
 
-// How flux disagreement counts (FacetSearchOptions::flux_weight): a beam whose flux cost,
-// weight x dlog10^2, reaches 1 lands nowhere; below that it adds px2_per_decade2 x
-// dlog10^2 to the beam's squared distance.
+// How flux disagreement counts (FacetSearchOptions::flux_weight): a beam whose flux cost
+// (pair_flux_cost, inverse/correspondence.h) reaches 1 lands nowhere; below that it adds
+// px2_per_unit_cost x its cost to the beam's squared distance.
 struct FluxTerm {
   double weight = 0.0;  // per decade^2; 0: positions alone
-  double px2_per_decade2 = 0.0;
+  // A flux sigma of the bulk, 1 / (2.5 sqrt(weight)) decades, costs 1 / 6.25; it adds a
+  // centroid sigma squared.
+  double px2_per_unit_cost = 0.0;
 };
 
 // No flux term without a flux scale for every photo.
 FluxTerm flux_term(const FacetSearchOptions& options, std::size_t photos) {
   if (options.log10_flux_scales.size() != photos) return {};
-  // A flux sigma is 1 / (2.5 sqrt(weight)) decades: one costs a centroid sigma squared.
-  return {options.flux_weight,
-          6.25 * options.flux_weight * options.centroid_sigma_px * options.centroid_sigma_px};
+  return {options.flux_weight, 6.25 * options.centroid_sigma_px * options.centroid_sigma_px};
 }
 
 // How many beams land within landing_px of a free detection (each detection explains
@@ -71,12 +71,12 @@ Score score_normal(const std::vector<PhotoBeams>& photos,
       double best_px = landing_px;
       const int best = p.free_px.nearest_below(pixel, landing_px, &best_px);
       if (best < 0 || std::find(taken.begin(), taken.end(), best) != taken.end()) continue;
-      const double dlog10 =
-          flux_disagreement_decades(beam->flux_w, *p.free[best], p.log10_flux_scale);
-      if (flux.weight * dlog10 * dlog10 >= 1.0) continue;  // never matched
+      const double flux_cost = pair_flux_cost(flux.weight, beam->flux_w, beam->log10_flux_sigma,
+                                              *p.free[best], p.log10_flux_scale);
+      if (flux_cost >= 1.0) continue;  // never matched
       taken.push_back(best);
       ++score.explained;
-      score.sum_squares_px2 += best_px * best_px + flux.px2_per_decade2 * dlog10 * dlog10;
+      score.sum_squares_px2 += best_px * best_px + flux.px2_per_unit_cost * flux_cost;
     }
   }
   return score;

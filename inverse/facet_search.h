@@ -50,10 +50,11 @@ struct FacetSearchOptions {
   double closer_by_px2 = 0.81;
   // Flux agreement, as the matcher weighs it (inverse/correspondence.h): flux_weight per
   // decade^2 of log10(detected / predicted flux) - the photo's log10_flux_scales entry, 0
-  // (or no scales) for positions alone. A beam whose flux cost reaches 1 would never be
-  // matched, so it lands nowhere; below that its flux disagreement adds to its squared
-  // distance at the rate of a centroid's sigma per flux sigma (1 / (2.5 sqrt(weight))
-  // decades, supported_flux_weight). Positions alone cannot tell a facet's true path from
+  // (or no scales) for positions alone, each beam judged with its own log10_flux_sigma
+  // (pair_flux_cost). A beam whose flux cost reaches 1 would never be matched, so it
+  // lands nowhere; below that its flux cost adds to its squared distance, a centroid's
+  // sigma squared per flux sigma of the bulk squared (1 / (2.5 sqrt(weight)) decades,
+  // supported_flux_weight). Positions alone cannot tell a facet's true path from
   // a sibling path split off at an edge, landing as close: the sibling, a sliver, carries
   // a third of the detected flux (a brilliant's upper girdle facet, docs/reconstruction.md),
   // and a chance landing on a bright detection is off by decades.

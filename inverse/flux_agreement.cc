@@ -87,4 +87,28 @@ double supported_flux_weight(const std::vector<std::vector<PredictedBeam>>& beam
   return std::min(max_weight, 1.0 / std::pow(kSigmas * sigma, 2));
 }
 
+double distance_flux_sigma(const PredictedBeam& beam, double distance_sigma_mm) {
+  double variance = 0.0;
+  for (const PredictedBeam::DistanceSlope& slope : beam.distance_slopes)
+    variance += std::pow(slope.log10_flux_per_mm * distance_sigma_mm, 2);
+  return std::sqrt(variance);
+}
+
+FluxSigmasByPath flux_sigmas_by_path(const std::vector<std::vector<PredictedBeam>>& beams) {
+  FluxSigmasByPath sigmas(beams.size());
+  for (std::size_t p = 0; p < beams.size(); ++p)
+    for (const PredictedBeam& b : beams[p])
+      if (b.log10_flux_sigma > 0) sigmas[p][{b.path, b.events}] = b.log10_flux_sigma;
+  return sigmas;
+}
+
+void carry_flux_sigmas(const FluxSigmasByPath& sigmas,
+                       std::vector<std::vector<PredictedBeam>>* beams) {
+  for (std::size_t p = 0; p < beams->size() && p < sigmas.size(); ++p)
+    for (PredictedBeam& b : (*beams)[p]) {
+      const auto it = sigmas[p].find({b.path, b.events});
+      if (it != sigmas[p].end()) b.log10_flux_sigma = it->second;
+    }
+}
+
 }  // namespace facetlab::inverse

@@ -4,6 +4,9 @@
 // detector's arbitrary unit): the scale between the two, per photo, and how much weight
 // flux agreement deserves in the matching.
 
+#include <map>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "inverse/correspondence.h"
@@ -39,5 +42,20 @@ double supported_flux_weight(const std::vector<std::vector<PredictedBeam>>& beam
                              const std::vector<PhotoObservation>& photos,
                              const std::vector<double>& log10_flux_scales, double max_weight,
                              double current_weight);
+
+// How uncertain a beam's predicted flux is (decades) when each facet distance its slopes
+// name (inverse/distance_slopes.h) is uncertain by distance_sigma_mm, independently:
+// sqrt(sum of (log10_flux_per_mm x distance_sigma_mm)^2). 0 without slopes.
+double distance_flux_sigma(const PredictedBeam& beam, double distance_sigma_mm);
+
+// Per photo, the flux sigma of each path (facets and events) that has one. Beams are
+// simulated again between the distance slopes' updates (the facet search, the final
+// match) without slopes, which cost a prediction per facet; a path's sigma carries over.
+using FluxSigmasByPath = std::vector<std::map<std::pair<std::vector<int>, std::string>, double>>;
+FluxSigmasByPath flux_sigmas_by_path(const std::vector<std::vector<PredictedBeam>>& beams);
+
+// Gives each beam its path's sigma; a beam whose path has none keeps its own.
+void carry_flux_sigmas(const FluxSigmasByPath& sigmas,
+                       std::vector<std::vector<PredictedBeam>>* beams);
 
 }  // namespace facetlab::inverse

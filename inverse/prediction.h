@@ -41,6 +41,9 @@ struct PredictedBeam {
     double log10_flux_per_mm = 0.0;
   };
   std::vector<DistanceSlope> distance_slopes;
+  // How uncertain flux_w is (decades) because the facet distances are
+  // (inverse/flux_agreement.h, distance_flux_sigma); 0 when not known.
+  double log10_flux_sigma = 0.0;
 };
 
 struct PredictionOptions {

@@ -66,6 +66,8 @@ void validate_inputs(const forward::Stone& cad, const std::vector<PhotoObservati
       throw InputError("reconstruct: prior sigmas must be finite and > 0");
   if (!(p.laser_tilt_deg >= 0) || !std::isfinite(p.laser_tilt_deg))
     throw InputError("reconstruct: the laser tilt's prior sigma must be finite and >= 0 (0: off)");
+  if (!(options.flux_distance_sigma_mm >= 0) || !std::isfinite(options.flux_distance_sigma_mm))
+    throw InputError("reconstruct: flux_distance_sigma_mm must be finite and >= 0");
   if (options.gate_schedule_px.empty() || options.max_rounds < 1)
     throw InputError("reconstruct: need a gate schedule and at least one round");
 }
@@ -77,6 +79,7 @@ std::vector<PredictedTrace> as_predicted_traces(const std::vector<PredictedBeam>
     PredictedTrace trace;
     trace.pixel = beam.pixel;
     trace.flux_w = beam.flux_w;
+    trace.log10_flux_sigma = beam.log10_flux_sigma;
     traces.push_back(trace);
   }
   return traces;
@@ -89,11 +92,13 @@ PredictionOptions prediction_options(const ReconstructOptions& options) {
   return prediction;
 }
 
-// Simulates every photo with the current parameters: its predicted traces, brightest first.
+// Simulates every photo with the current parameters: its predicted traces, brightest first,
+// with the flux sigmas of their paths.
 std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
                                                  const FitParameters& parameters,
                                                  const std::vector<PhotoObservation>& photos,
-                                                 const ReconstructOptions& options) {
+                                                 const ReconstructOptions& options,
+                                                 const FluxSigmasByPath& flux_sigmas) {
   const forward::Stone stone = stone_from_parameters(cad, parameters);
   std::vector<std::vector<PredictedBeam>> predicted;
   for (std::size_t p = 0; p < photos.size(); ++p) {
@@ -102,18 +107,22 @@ std::vector<std::vector<PredictedBeam>> simulate(const forward::Stone& cad,
     predicted.push_back(predict_traces_with_laser_tilt(
         stone, pose, photo.rig, parameters.laser_tilts_rad[p], prediction_options(options)));
   }
+  carry_flux_sigmas(flux_sigmas, &predicted);
   return predicted;
 }
 
-// Gives every beam its distance slopes (inverse/distance_slopes.h): one prediction per
-// facet and photo.
+// Gives every beam its distance slopes (inverse/distance_slopes.h), one prediction per
+// facet and photo, and the flux sigma they give it.
 void attach_distance_slopes(const forward::Stone& cad, const FitParameters& parameters,
                             const std::vector<PhotoObservation>& photos,
                             const ReconstructOptions& options,
                             std::vector<std::vector<PredictedBeam>>* beams) {
-  for (std::size_t p = 0; p < photos.size(); ++p)
+  for (std::size_t p = 0; p < photos.size(); ++p) {
     add_distance_slopes(cad, parameters, photos[p], static_cast<int>(p),
                         prediction_options(options), kDistanceStepMm, &(*beams)[p]);
+    for (PredictedBeam& beam : (*beams)[p])
+      beam.log10_flux_sigma = distance_flux_sigma(beam, options.flux_distance_sigma_mm);
+  }
 }
 
 // The beams a round fits: paths of at most max_events events, the brightest max_count of
@@ -303,19 +312,43 @@ struct FitState {
   std::vector<double> cut_values;     // the cut model's (inverse/cut_model.h)
   std::vector<double> flux_scales;    // per photo; empty until a pass after the first matched
   double flux_weight = 0.0;           // of the matching, per decade^2 (supported_flux_weight)
+  FluxSigmasByPath flux_sigmas;       // from the last distance slopes; empty before
 };
 
-// The facet normals not held that no matched trace meets. The covariance gives them a
-// sigma from the fit's own matches, which the final re-simulation and match no longer
-// reproduce (a brilliant's upper girdle facets, 0.2-0.3 deg off: docs/reconstruction.md);
-// nothing confirms them, so they are held at the prior too.
+// Whether a matched trace's flux agrees with its beam's as an exact prediction's would: a
+// flux cost below 1 at the fit's flux weight, without the beam's own flux sigma. A trace's
+// two coordinates fit any normal (two degrees of freedom); its flux is a third number.
+bool flux_agrees(const MatchedTrace& m, const std::vector<PhotoObservation>& photos,
+                 const std::vector<double>& flux_scales, double flux_weight) {
+  const DetectedTrace& d = photos[m.photo].detected[m.detected];
+  if (!(flux_weight > 0) || !(m.beam.flux_w > 0) || !(d.flux > 0) ||
+      m.photo >= static_cast<int>(flux_scales.size()))
+    return false;  // nothing checks it
+  return pair_flux_cost(flux_weight, m.beam.flux_w, 0.0, d, flux_scales[m.photo]) < 1.0;
+}
+
+// The facet normals not held that the final match does not confirm: those no matched
+// trace meets, and those only one trace meets whose flux disagrees. The covariance gives
+// them a sigma from the fit's own matches, which the final re-simulation and match no
+// longer reproduce (a brilliant's upper girdle facets, 0.2-0.3 deg off), or from one trace
+// that fits the normal whatever it is: a sibling path's sliver may have taken the true
+// path's detection, 4x brighter than it (0.4 deg off: docs/reconstruction.md). Nothing
+// confirms them, so they are held at the prior too.
 std::set<int> unconfirmed_normals(const std::vector<MatchedTrace>& final_matches,
-                                  const HeldFacets& held, std::size_t facets) {
+                                  const std::vector<PhotoObservation>& photos,
+                                  const FitState& state, const HeldFacets& held,
+                                  std::size_t facets) {
   const std::vector<int> met = traces_per_facet(final_matches, facets);
+  std::vector<bool> flux_checked(facets, false);
+  for (const MatchedTrace& m : final_matches)
+    if (flux_agrees(m, photos, state.flux_scales, state.flux_weight))
+      for (int f : m.beam.path) flux_checked[f] = true;
   std::set<int> unconfirmed;
-  for (std::size_t f = 0; f < facets; ++f)
-    if (met[f] == 0 && held.normals.count(static_cast<int>(f)) == 0)
+  for (std::size_t f = 0; f < facets; ++f) {
+    const bool confirmed = met[f] >= 2 || (met[f] == 1 && flux_checked[f]);
+    if (!confirmed && held.normals.count(static_cast<int>(f)) == 0)
       unconfirmed.insert(static_cast<int>(f));
+  }
   return unconfirmed;
 }
 
@@ -345,7 +378,7 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
                   const RoundMatches& matches, const ReconstructOptions& options, FitState* state,
                   const std::function<void(const std::string&)>& progress) {
   std::vector<std::vector<PredictedBeam>> beams =  // at the current parameters
-      simulate(cad, state->parameters, photos, options);
+      simulate(cad, state->parameters, photos, options, state->flux_sigmas);
   const std::vector<SearchedFacet> searched =
       facets_to_search(cad.facets.size(), matches.matched, beams);
   std::set<int> searched_set;
@@ -358,7 +391,8 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
   search_options.centroid_sigma_px = options.min_sigma_px;
   int moved = 0;
   for (const SearchedFacet& s : searched) {
-    if (beams.empty()) beams = simulate(cad, state->parameters, photos, options);
+    if (beams.empty())
+      beams = simulate(cad, state->parameters, photos, options, state->flux_sigmas);
     const std::optional<FacetSearchResult> found =
         search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, search_options);
     if (!found) continue;
@@ -467,7 +501,7 @@ RoundMatches run_passes(const PassContext& c, int round,
 // How many detections the state explains: beams of the plan re-simulated and matched
 // with the final gate.
 int explained_traces(const PassContext& c, const FitState& state) {
-  const auto beams = simulate(*c.cad, state.parameters, *c.photos, *c.options);
+  const auto beams = simulate(*c.cad, state.parameters, *c.photos, *c.options, state.flux_sigmas);
   return static_cast<int>(match_beams(beams, *c.photos, c.options->gate_schedule_px.back(), false,
                                       state.flux_weight, state.flux_scales)
                               .matched.size());
@@ -553,7 +587,8 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
                  coarse ? coarse->cad_values : std::vector<double>{},
                  cut ? cut->cad_values : std::vector<double>{},
                  {},
-                 options.match_flux_weight};
+                 options.match_flux_weight,
+                 {}};
   RoundMatches matches;
   std::vector<std::vector<PredictedBeam>> cad_prediction;
   std::vector<MatchedTrace> previous;
@@ -570,13 +605,15 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   for (int round = 0;; ++round) {
     const RoundPlan plan = round_plan(options, round);
     std::vector<std::vector<PredictedBeam>> simulated =
-        simulate(cad, state.parameters, photos, options);
-    if (setup.distances_free)
+        simulate(cad, state.parameters, photos, options, state.flux_sigmas);
+    if (setup.distances_free) {
       attach_distance_slopes(cad, state.parameters, photos, options, &simulated);
+      state.flux_sigmas = flux_sigmas_by_path(simulated);
+    }
     if (round == 0) {
       cad_prediction = largest_step(start, cad_values) == 0.0
                            ? simulated
-                           : simulate(cad, cad_values, photos, options);
+                           : simulate(cad, cad_values, photos, options, {});
       state.flux_scales = rank_flux_scales(simulated, photos);
     }
     const BeamSelection selection = select_beams(simulated, plan.max_events, plan.max_traces);
@@ -652,11 +689,12 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   }
 
   // The final state: re-simulated, matched with the last gate, reported.
-  RoundMatches final_round = match_beams(simulate(cad, parameters, photos, options), photos,
-                                         final_gate_px, false, state.flux_weight, flux_scales);
+  RoundMatches final_round =
+      match_beams(simulate(cad, parameters, photos, options, state.flux_sigmas), photos,
+                  final_gate_px, false, state.flux_weight, flux_scales);
   if (!cut) {
     const std::set<int> unconfirmed =
-        unconfirmed_normals(final_round.matched, setup.held, cad.facets.size());
+        unconfirmed_normals(final_round.matched, photos, state, setup.held, cad.facets.size());
     if (!unconfirmed.empty()) {
       setup.held.normals.insert(unconfirmed.begin(), unconfirmed.end());
       reset_held_to_prior(setup.held, prior, &parameters);
@@ -664,9 +702,10 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
           solve(setup, avoiding(matches.matched, unconfirmed), &parameters, &covariance);
       result.solver_iterations += outcome.iterations;
       progress("held " + std::to_string(unconfirmed.size()) +
-               " facet normals no trace of the final match meets at their CAD value");
-      final_round = match_beams(simulate(cad, parameters, photos, options), photos, final_gate_px,
-                                false, state.flux_weight, flux_scales);
+               " facet normals the final match does not confirm (no trace, or one whose flux "
+               "disagrees) at their CAD value");
+      final_round = match_beams(simulate(cad, parameters, photos, options, state.flux_sigmas),
+                                photos, final_gate_px, false, state.flux_weight, flux_scales);
     }
   }
   forward::Stone fitted_stone = stone_from_parameters(cad, parameters);

@@ -99,6 +99,13 @@ struct ReconstructOptions {
   // neighbouring traces well once the stone is close (they spread over four decades while a
   // facet error of 0.5 deg changes a beam's flux by tens of per cent).
   double match_flux_weight = 16.0;
+  // How well the distances are known when a beam's flux is judged (mm): once the beams carry
+  // distance slopes, each beam's predicted flux is taken as uncertain by its slopes times
+  // this (inverse/flux_agreement.h, distance_flux_sigma), on top of the bulk's spread. A
+  // brilliant's slivers change flux by tens of per cent per 10 um, while the fits determine
+  // distances to ~10 um (6-9 um rms from one photo, docs/reconstruction.md); judged as
+  // strictly as the bulk, their true detections were never matched. 0: every beam alike.
+  double flux_distance_sigma_mm = 0.01;
   // The first round is tried with up to this many matching variants (1-4); the one that
   // explains the most detections is kept.
   int first_round_variants = 4;

@@ -62,6 +62,12 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
                    "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
                    "(0: centroids only; docs/reconstruction.md)")
       ->capture_default_str();
+  command
+      ->add_option("--flux-distance-sigma-mm", o->flux_distance_sigma_mm,
+                   "How well distances are known when a beam's flux is matched (mm): a sliver "
+                   "whose flux the distances move steeply is judged leniently (0: every beam "
+                   "as strictly as the bulk; docs/reconstruction.md)")
+      ->capture_default_str();
   command->add_option("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most")
       ->capture_default_str();
   command
@@ -108,6 +114,8 @@ void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSett
     throw InputError("--prior-laser-deg: must be a finite number >= 0");
   if (!(o.flux_sigma_decades >= 0) || !std::isfinite(o.flux_sigma_decades))
     throw InputError("--flux-sigma-decades: must be a finite number >= 0");
+  if (!(o.flux_distance_sigma_mm >= 0) || !std::isfinite(o.flux_distance_sigma_mm))
+    throw InputError("--flux-distance-sigma-mm: must be a finite number >= 0");
   if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
   if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
   if (o.coarse_passes < 0) throw InputError("--coarse-passes: must be >= 0");

@@ -468,6 +468,11 @@ TEST(MatchTraces, NonFiniteInputThrowsInputError) {
   DetectedTrace bad_sigma = detected_at(1, 1);
   bad_sigma.sigma_px = -1;
   EXPECT_THROW(match_traces(good_p, {bad_sigma}, {}), InputError);
+  PredictedTrace bad_flux_sigma = predicted_at(1, 1);
+  bad_flux_sigma.log10_flux_sigma = -0.1;
+  EXPECT_THROW(match_traces({bad_flux_sigma}, good_d, {}), InputError);
+  bad_flux_sigma.log10_flux_sigma = nan;
+  EXPECT_THROW(match_traces({bad_flux_sigma}, good_d, {}), InputError);
   PredictedTrace bad_angle = predicted_at(1, 1);
   bad_angle.protrusion_angles_rad = {0.5, nan};
   EXPECT_THROW(match_traces({bad_angle}, good_d, {}), InputError);
@@ -577,6 +582,70 @@ TEST(MatchTraces, SaturatedFluxIsALowerBound) {
   EXPECT_EQ(choice(10, true), 0);
   EXPECT_EQ(choice(10, false), 1);
   EXPECT_EQ(choice(1000, true), 1);
+}
+
+// Weight 16 is a spread of sigma = 1 / (2.5 x 4) = 0.1 decade. A prediction uncertain by
+// 0.3 decade more widens it to s^2 = 0.1^2 + 0.3^2 = 0.1: the negative log-likelihood of
+// N(0, s^2), dlog^2 / (2 s^2) + ln s, less ln sigma, times 2 / 2.5^2 (which makes an exact
+// prediction cost 16 dlog^2), is written out here; with ln(s^2 / sigma^2) = ln 10.
+TEST(PairFluxCost, IsTheLikelihoodOfTheWidenedSpread) {
+  DetectedTrace d;
+  d.flux = 2.0 * 1e-6;  // scale 0: 2x the prediction's 1e-6 W
+  const double dlog = std::log10(2.0);
+  EXPECT_NEAR(pair_flux_cost(16.0, 1e-6, 0.0, d, 0.0), 16.0 * dlog * dlog, 1e-12);
+  const double sigma = 0.1, s2 = 0.1;
+  const double nll = dlog * dlog / (2 * s2) + 0.5 * std::log(s2) - std::log(sigma);
+  EXPECT_NEAR(pair_flux_cost(16.0, 1e-6, 0.3, d, 0.0), 2.0 / 6.25 * nll, 1e-12);
+  EXPECT_NEAR(pair_flux_cost(16.0, 1e-6, 0.3, d, 0.0), 1.6 * dlog * dlog + std::log(10.0) / 6.25,
+              1e-12);
+  // No flux term: without a weight, or with either flux unknown.
+  EXPECT_EQ(pair_flux_cost(0.0, 1e-6, 0.3, d, 0.0), 0.0);
+  EXPECT_EQ(pair_flux_cost(16.0, 0.0, 0.3, d, 0.0), 0.0);
+  d.flux = 0.0;
+  EXPECT_EQ(pair_flux_cost(16.0, 1e-6, 0.3, d, 0.0), 0.0);
+}
+
+// Plain gated assignment (no displacement model) at a flux scale of 0.
+MatchOptions plain_gate(double gate_px, double flux_weight) {
+  MatchOptions o;
+  o.use_displacement_model = false;
+  o.gate_px = gate_px;
+  o.log10_flux_scale = 0;
+  o.flux_weight = flux_weight;
+  return o;
+}
+
+TEST(MatchTraces, APredictionsOwnFluxSigmaWidensItsFluxGate) {
+  // A beam predicted 2.3x brighter than its detection, 0.5 px off: at weight 16 its flux
+  // costs 16 x log10(2.3)^2 = 2.1 and it stays unmatched; with a flux sigma of 0.3 decade
+  // it costs 1.6 x log10(2.3)^2 + ln(10) / 6.25 (PairFluxCost) and, with (0.5 / 3)^2 for
+  // the distance, 0.61: the pair is taken.
+  const MatchOptions o = plain_gate(3, 16);
+  PredictedTrace sliver = predicted_at(0, 0, 2.3);
+  const std::vector<DetectedTrace> detected = {detected_at(0.5, 0, 1.0)};
+  EXPECT_TRUE(match_traces({sliver}, detected, o).matches.empty());
+  sliver.log10_flux_sigma = 0.3;
+  const MatchResult r = match_traces({sliver}, detected, o);
+  ASSERT_EQ(r.matches.size(), 1u);
+  const double dlog = std::log10(2.3);
+  EXPECT_NEAR(r.matches[0].cost, 1.6 * dlog * dlog + std::log(10.0) / 6.25 + 0.25 / 9, 1e-9);
+}
+
+TEST(MatchTraces, ABeamWhoseFluxAgreesBeatsASliverWhoseFluxCannotDisagree) {
+  // Two beams of the same facet near one detection (a brilliant's upper girdle facet 0.4
+  // deg off, docs/reconstruction.md): a sliver 0.6 px away predicted 5x too dim whose flux
+  // the distances move by 2.3 decades, and the beam of the true path 2.5 px away whose
+  // flux agrees to 10 %. At weight 6.9 the sliver's flux costs
+  // 6.9 / 229 x 0.7^2 + ln(229) / 6.25 = 0.88, with its distance 0.92; the true beam's
+  // 6.9 x 0.04^2 + (2.5 / 3)^2 = 0.70. Without the likelihood's ln term the sliver would
+  // cost 0.055 and win.
+  const MatchOptions o = plain_gate(3, 6.9);
+  PredictedTrace sliver = predicted_at(0.6, 0, std::pow(10.0, -0.7));
+  sliver.log10_flux_sigma = 2.3;
+  const PredictedTrace true_path = predicted_at(0, 2.5, std::pow(10.0, -0.04));
+  const MatchResult r = match_traces({sliver, true_path}, {detected_at(0, 0, 1.0)}, o);
+  ASSERT_EQ(r.matches.size(), 1u);
+  EXPECT_EQ(r.matches[0].predicted, 1);
 }
 
 TEST(MatchTraces, ProtrusionDirectionsOverrideTheNearerAssignment) {

@@ -6,12 +6,14 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "inverse/facet_search.h"
 #include "inverse/fit_problem.h"
+#include "inverse/flux_agreement.h"
 #include "inverse/trace_cost.h"
 #include "tests/inverse/fit_fixtures.h"
 
@@ -84,6 +86,45 @@ TEST(DistanceSlopes, PredictHowTheCentroidsMoveWithTheDistances) {
   // beams are slivers tens of um wide, whose centroids are not linear in the distances
   // over microns (measured: 99 % removed at 2 um, 95 % at 4 um, none at 6 um).
   EXPECT_LT(with_sum, 0.05 * without_sum) << compared << " beams";
+}
+
+// A beam's flux sigma against brute force: the chaton predicted again with every facet
+// distance drawn from N(0, 1 um) about the CAD, 40 times; the spread of each beam's
+// log10 flux over the draws is what distance_flux_sigma predicts from its slopes at 1 um.
+// 40 draws estimate a standard deviation to ~11 %; beams whose flux the distances barely
+// move (under 1e-4 decade) are left out, as are paths some draw does not produce.
+TEST(DistanceFluxSigma, IsTheFluxSpreadOfRandomDistanceErrors) {
+  const calib::Rig rig = testing::lab_rig();
+  const forward::Stone cad = testing::chaton_8mm();
+  const FitParameters at = initial_parameters(cad, 1);
+  std::vector<PredictedBeam> beams = predict_traces(cad, rig.stone_pose, rig, prediction_options());
+  add_distance_slopes(cad, at, photo_on(rig), 0, prediction_options(), 2e-3, &beams);
+
+  constexpr int kDraws = 40;
+  constexpr double kSigmaMm = 1e-3;
+  std::mt19937 rng(20261220);
+  std::normal_distribution<double> normal(0.0, kSigmaMm);
+  std::map<PathKey, std::vector<double>> log10_flux;  // per path, one value per draw
+  for (int k = 0; k < kDraws; ++k) {
+    FitParameters drawn = at;
+    for (double& d : drawn.distances_mm) d += normal(rng);
+    for (const PredictedBeam& b : predict_traces(stone_from_parameters(cad, drawn), rig.stone_pose,
+                                                 rig, prediction_options()))
+      log10_flux[{b.path, b.events}].push_back(std::log10(b.flux_w));
+  }
+  int compared = 0;
+  for (const PredictedBeam& beam : beams) {
+    const double predicted = distance_flux_sigma(beam, kSigmaMm);
+    const auto draws = log10_flux.find({beam.path, beam.events});
+    if (predicted < 1e-4 || draws == log10_flux.end() || draws->second.size() != kDraws) continue;
+    double mean = 0.0, sum_squares = 0.0;
+    for (double v : draws->second) mean += v / kDraws;
+    for (double v : draws->second) sum_squares += (v - mean) * (v - mean);
+    const double measured = std::sqrt(sum_squares / (kDraws - 1));
+    EXPECT_NEAR(measured / predicted, 1.0, 0.35) << path_names(cad, beam.path);
+    ++compared;
+  }
+  EXPECT_GT(compared, 10);
 }
 
 // The flux residual is the documented first-order model (inverse/trace_cost.h), written out.

@@ -213,7 +213,8 @@ DetectedTrace detection_of(const PredictedBeam& beam, double flux_factor, bool s
 // hundred times the beams' (2 decades: a flux cost of 2.6 at a 0.35 decade flux sigma,
 // where 1 is never matched), so with flux agreement they explain nothing, and the search
 // goes to the truth. A saturated decoy's flux is a lower bound: 100x brighter still
-// disagrees, but 100x dimmer does not, and the decoys win again. The predicted fluxes are
+// disagrees, but 100x dimmer does not, and the decoys win again; as they do when the
+// beams' own fluxes are uncertain by decades. The predicted fluxes are
 // those at the current normal, as in the fit; the photo's flux scale is 0.
 TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
   const calib::Rig rig = testing::lab_rig();
@@ -241,7 +242,8 @@ TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
     });
     return same == current.end() ? 0.0 : same->flux_w;
   };
-  auto search = [&](double decoy_flux_factor, bool saturated, double flux_weight) {
+  auto search = [&](double decoy_flux_factor, bool saturated, double flux_weight,
+                    double beam_flux_sigma = 0.0) {
     PhotoObservation photo;
     photo.rig = rig;
     std::size_t true_traces = 0;
@@ -262,8 +264,10 @@ TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
     FacetSearchOptions options;
     options.flux_weight = flux_weight;
     options.log10_flux_scales = {0.0};
+    std::vector<std::vector<PredictedBeam>> judged = beams;
+    for (PredictedBeam& b : judged[0]) b.log10_flux_sigma = beam_flux_sigma;
     const std::optional<FacetSearchResult> found =
-        search_facet_normal(truth, off, facet, {photo}, beams, {all}, options);
+        search_facet_normal(truth, off, facet, {photo}, judged, {all}, options);
     if (!found) return Eigen::Vector3d(0.0, 0.0, 0.0);
     return Eigen::Vector3d(found->normal_in_stone[0], found->normal_in_stone[1],
                            found->normal_in_stone[2]);
@@ -274,6 +278,11 @@ TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
   EXPECT_LT(testing::angle_deg(search(100.0, false, 0.0), decoy_normal), 0.015);
   EXPECT_LT(testing::angle_deg(search(100.0, true, flux_weight), true_normal), 0.015);
   EXPECT_LT(testing::angle_deg(search(0.01, true, flux_weight), decoy_normal), 0.015);
+  // Beams whose own fluxes are uncertain by 2 decades (pair_flux_cost): a decoy's flux
+  // cost falls to 2^2 / (1 / weight + 6.25 x 2^2) + ln(1 + 6.25 weight 2^2) / 6.25 = 0.72,
+  // they land, and, four against three, they win again.
+  EXPECT_LT(testing::angle_deg(search(100.0, false, flux_weight, 2.0), decoy_normal), 0.015);
+  EXPECT_LT(testing::angle_deg(search(100.0, false, flux_weight, 0.1), true_normal), 0.015);
 }
 
 // Two wrong facets of a brilliant holding each other's traces, as the fit left lower

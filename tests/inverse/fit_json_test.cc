@@ -253,6 +253,8 @@ TEST(FitJson, OptionsRecordTheSettingsTheFitRanWith) {
   options.trace_limits.max_depth = 5;
   options.depth_schedule = {3, 30};
   options.passes_per_round = 2;
+  options.flux_distance_sigma_mm = 0.004;
+  options.flux_sigma_decades = 0.2;
   const json written = fit_section_json(hand_made_result(), options).at("options");
   const json document = json::parse(written.dump());
   EXPECT_EQ(document.at("prior").at("facet_normal_deg").get<double>(), 0.25);
@@ -263,6 +265,8 @@ TEST(FitJson, OptionsRecordTheSettingsTheFitRanWith) {
   EXPECT_EQ(document.at("trace_limits").at("max_depth").get<int>(), 5);
   EXPECT_EQ(document.at("depth_schedule"), json::array({3, 30}));
   EXPECT_EQ(document.at("passes_per_round").get<int>(), 2);
+  EXPECT_EQ(document.at("flux_distance_sigma_mm").get<double>(), 0.004);
+  EXPECT_EQ(document.at("flux_sigma_decades").get<double>(), 0.2);
   EXPECT_EQ(document.at("max_rounds").get<int>(), ReconstructOptions{}.max_rounds);
 }
 

@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace facetlab::inverse {
 namespace {
@@ -81,6 +84,39 @@ TEST(FluxAgreement, RankScaleOfExactlyScaledFluxesIsTheScale) {
   const std::vector<double> scales = rank_flux_scales(scene.beams, scene.photos);
   ASSERT_EQ(scales.size(), 1u);
   EXPECT_NEAR(scales[0], std::log10(3.7e7), 1e-12);
+}
+
+// Three facets' distances each known to 10 um, moving a beam's flux by 30, -40 and 0
+// decades per mm: 0.3 and 0.4 decades in quadrature, 0.5.
+TEST(DistanceFluxSigma, AddsEachFacetsShareInQuadrature) {
+  PredictedBeam beam;
+  EXPECT_EQ(distance_flux_sigma(beam, 0.01), 0.0);
+  beam.distance_slopes = {{3, 1.2, Eigen::Vector2d::Zero(), 30.0},
+                          {5, 0.9, Eigen::Vector2d::Zero(), -40.0},
+                          {8, 2.1, Eigen::Vector2d(1.0, 0.0), 0.0}};
+  EXPECT_NEAR(distance_flux_sigma(beam, 0.01), 0.5, 1e-12);
+}
+
+// A re-simulated beam takes the sigma of its own path (facets and events) in its own photo,
+// and keeps its own where its path has none.
+TEST(FluxSigmasByPath, CarryOverToTheSamePathInTheSamePhoto) {
+  auto beam = [](std::vector<int> path, std::string events, double sigma) {
+    PredictedBeam b;
+    b.path = std::move(path);
+    b.events = std::move(events);
+    b.log10_flux_sigma = sigma;
+    return b;
+  };
+  const FluxSigmasByPath sigmas = flux_sigmas_by_path(
+      {{beam({0, 3}, "TT", 0.2), beam({0, 3, 1}, "TRT", 0.0)}, {beam({0, 4}, "TT", 0.7)}});
+  std::vector<std::vector<PredictedBeam>> again = {
+      {beam({0, 4}, "TT", 0.0), beam({0, 3}, "TT", 0.0), beam({0, 3}, "TRT", 0.05)},
+      {beam({0, 4}, "TT", 0.0)}};
+  carry_flux_sigmas(sigmas, &again);
+  EXPECT_EQ(again[0][0].log10_flux_sigma, 0.0);   // that path has a sigma in photo 2 only
+  EXPECT_EQ(again[0][1].log10_flux_sigma, 0.2);   // same path, same photo
+  EXPECT_EQ(again[0][2].log10_flux_sigma, 0.05);  // other events: keeps its own
+  EXPECT_EQ(again[1][0].log10_flux_sigma, 0.7);
 }
 
 }  // namespace

@@ -18,6 +18,13 @@ using testing::lab_rig;
 using testing::perturbed;
 using testing::tilted_pose;
 
+// Whether the fit held the facet's normal at the CAD (the photos do not determine it).
+bool normal_held(const ReconstructResult& fit, const std::string& facet) {
+  for (const FittedParameter& p : fit.parameters)
+    if (!p.determined && p.name == facet + ".slope_dev_deg") return true;
+  return false;
+}
+
 // Issue 6's chaton target: facets off by up to 0.5 deg and 20 um, the stone tilted 0.5 deg
 // and 50 um off-centre on its seat, 30 % of the traces missing and 30 % spurious ones:
 // every facet normal recovered within 0.02 deg, in the rig frame (the frame the photo
@@ -185,12 +192,8 @@ TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
   EXPECT_LT(testing::worst_rig_normal_error_deg(fit, truth, pose), 0.05);
   // A normal the fit calls determined is met by a trace of the final match: one that no
   // trace confirms is held at the CAD instead.
-  for (const FacetDeviation& d : fit.deviations) {
-    bool held = false;
-    for (const FittedParameter& p : fit.parameters)
-      held |= !p.determined && p.name == d.name + ".slope_dev_deg";
-    EXPECT_TRUE(held || d.matched_traces > 0) << d.name;
-  }
+  for (const FacetDeviation& d : fit.deviations)
+    EXPECT_TRUE(normal_held(fit, d.name) || d.matched_traces > 0) << d.name;
 }
 
 // Issue 6's brilliant target from more photos than one (docs/reconstruction.md, "The round
@@ -213,6 +216,31 @@ TEST(ReconstructReleaseOnly, BrilliantFromThreeTurnedPhotosEveryFacet) {
 // round right: with one distance round its fit stopped before it converged, at 0.37 px
 // rms with 1604 traces matched of 2111 (the second round re-linearises the slivers'
 // centroids about the distances the first reached).
+// Four photos at 0.5 deg, seed 1: upper girdle facet 9's true path (through pavilion 1 and
+// lower girdle 9) is predicted 2.0-2.3x brighter than its detections, a sliver whose flux
+// the distances move by 0.3 decade per 10 um. Judged as strictly as the bulk (0.1 decade
+// at the fit's flux weight of 16) it was never matched, and the facet ended 0.27 deg off,
+// called determined; with each beam's own flux sigma it ends within 0.01 deg.
+TEST(ReconstructReleaseOnly, BrilliantFromFourTurnedPhotosEveryFacet) {
+  const testing::BrilliantCase c = testing::brilliant_case(0.5, 1, 4);
+  const ReconstructResult fit = reconstruct(c.cad, c.photos, ReconstructOptions{});
+  EXPECT_LT(compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose).worst_normal_deg, 0.05);
+  for (const FacetDeviation& d : fit.deviations) EXPECT_FALSE(normal_held(fit, d.name)) << d.name;
+}
+
+// Two photos at 0.4 deg, seed 1: at the end one trace meets upper girdle facet 9, the true
+// path's detection taken by a sibling path's sliver predicted 4x dimmer (its flux uncertain
+// by 2 decades), and the fit put the facet 0.43 deg off to land it there exactly, called
+// determined. One trace's two coordinates fit any normal and only its flux can check it:
+// the facet is held and reported, and every normal called determined is within 0.05 deg.
+TEST(ReconstructReleaseOnly, BrilliantFromTwoPhotosHoldsANormalOneTraceAloneWouldSet) {
+  const testing::BrilliantCase c = testing::brilliant_case(0.4, 1, 2);
+  const ReconstructResult fit = reconstruct(c.cad, c.photos, ReconstructOptions{});
+  for (const FacetDifference& f :
+       compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose).facets)
+    EXPECT_TRUE(normal_held(fit, f.name) || f.normal_deg < 0.05) << f.name << " " << f.normal_deg;
+}
+
 TEST(ReconstructReleaseOnly, BrilliantFromThreePhotosConvergesToTheDetectorNoise) {
   const testing::BrilliantCase c = testing::brilliant_case(0.5, 3, 3);
   const ReconstructResult fit = reconstruct(c.cad, c.photos, ReconstructOptions{});
@@ -237,6 +265,12 @@ TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {
   d.flux = 1;
   far.detected.push_back(d);
   EXPECT_THROW(reconstruct(cad, {far}, {}), InputError);
+  // A distance accuracy that is not one.
+  PhotoObservation one = empty;
+  one.detected.push_back(d);
+  ReconstructOptions bad;
+  bad.flux_distance_sigma_mm = -0.01;
+  EXPECT_THROW(reconstruct(cad, {one}, bad), InputError);
 }
 
 }  // namespace

@@ -130,6 +130,12 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("--flux-sigma-decades"), std::string::npos) << run.out;
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
+                       " --flux-distance-sigma-mm nan");
+  EXPECT_EQ(run.exit_code, 2) << run.out;
+  EXPECT_NE(run.out.find("--flux-distance-sigma-mm: must be a finite number >= 0"),
+            std::string::npos)
+      << run.out;
+  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
                        " --prior-laser-deg -0.5");
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("--prior-laser-deg: must be a finite number >= 0"), std::string::npos)
