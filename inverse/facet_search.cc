@@ -232,6 +232,9 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
   // predicted beams than kShareMinBeams have too few for a share to mean anything.
   constexpr double kLockedShareOfMedian = 0.5;
   constexpr int kShareMinBeams = 20;
+  // A locked facet moves only if this share of its predicted beams lands: ten times the
+  // ~1 % chance that one beam lands within 1 px of a free detection (FacetSearchOptions).
+  constexpr double kLockedMinLandingShare = 0.1;
   std::vector<const std::vector<int>*> predicted_paths;
   for (const auto& photo : beams)
     for (const PredictedBeam& b : photo) predicted_paths.push_back(&b.path);
@@ -254,7 +257,11 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
     const bool unseen = matched_per_facet[f] < kSeenTraces;
     const bool locked =
         predicted_per_facet[f] >= kShareMinBeams && share[f] < kLockedShareOfMedian * median_share;
-    if (unseen || locked) searched.push_back({static_cast<int>(f), unseen});
+    const int min_explained =
+        locked && !unseen
+            ? static_cast<int>(std::ceil(kLockedMinLandingShare * predicted_per_facet[f]))
+            : 0;
+    if (unseen || locked) searched.push_back({static_cast<int>(f), unseen, min_explained});
   }
   std::stable_sort(searched.begin(), searched.end(),
                    [&](const SearchedFacet& a, const SearchedFacet& b) {

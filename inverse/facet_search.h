@@ -84,6 +84,13 @@ std::optional<FacetSearchResult> search_facet_normal(
 struct SearchedFacet {
   int facet = -1;
   bool unseen = false;  // fewer than four matched traces (else: locked onto wrong ones)
+  // The landings a new normal must reach (FacetSearchOptions::min_explained, at least):
+  // for a locked facet that is not unseen, a tenth of its predicted beams, ten times what
+  // chance lands (an unseen facet's few deep beams land rarely even where it is right).
+  // A facet with dozens of beams lands some of them within 1 px of a free detection by
+  // chance at almost any normal (~1 % each); moving one on three such landings turned a
+  // brilliant's crown facet 2.8 deg off (docs/reconstruction.md).
+  int min_explained = 0;
 };
 
 // The facets to search, in the order to search them (fewest matched per predicted first):

@@ -393,8 +393,10 @@ int search_facets(const forward::Stone& cad, const std::vector<PhotoObservation>
   for (const SearchedFacet& s : searched) {
     if (beams.empty())
       beams = simulate(cad, state->parameters, photos, options, state->flux_sigmas);
+    FacetSearchOptions facet_options = search_options;
+    facet_options.min_explained = std::max(search_options.min_explained, s.min_explained);
     const std::optional<FacetSearchResult> found =
-        search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, search_options);
+        search_facet_normal(cad, state->parameters, s.facet, photos, beams, free, facet_options);
     if (!found) continue;
     state->parameters.normals_in_stone[s.facet] = found->normal_in_stone;
     beams.clear();  // the moved facet changes the other facets' beams

@@ -33,7 +33,8 @@ void add_facet(int facet, int predicted, int matched, std::vector<PredictedBeam>
 // locked one (below half the median, 0.20), exactly 0.20 for one on the boundary (not
 // locked); a facet with 2 matched of 10 predicted is unseen (fewer than four matched),
 // one with 5 of 10 is neither (too few predicted beams for its share to count, and four or
-// more matched). Searched in the order of their shares, the smallest first.
+// more matched), one with 2 of 40 both unseen and locked. Searched in the order of their
+// shares, the smallest first.
 TEST(FacetSearch, SearchesUnseenFacetsAndThoseLockedOntoWrongTraces) {
   std::vector<PredictedBeam> beams;
   std::vector<MatchedTrace> matches;
@@ -43,14 +44,23 @@ TEST(FacetSearch, SearchesUnseenFacetsAndThoseLockedOntoWrongTraces) {
   add_facet(6, 10, 2, &beams, &matches);  // unseen: 2 matched, share 0.20
   add_facet(7, 10, 5, &beams, &matches);  // 5 matched: seen; 10 beams: no share
   add_facet(8, 0, 0, &beams, &matches);   // no beam at all: unseen, share 0
-  const std::vector<SearchedFacet> searched = facets_to_search(9, matches, {beams});
-  ASSERT_EQ(searched.size(), 3u);
+  add_facet(9, 40, 2, &beams, &matches);  // 2 matched: unseen, and locked at 0.05
+  const std::vector<SearchedFacet> searched = facets_to_search(10, matches, {beams});
+  ASSERT_EQ(searched.size(), 4u);
   EXPECT_EQ(searched[0].facet, 8);
   EXPECT_TRUE(searched[0].unseen);
-  EXPECT_EQ(searched[1].facet, 4);
-  EXPECT_FALSE(searched[1].unseen);
-  EXPECT_EQ(searched[2].facet, 6);
-  EXPECT_TRUE(searched[2].unseen);
+  EXPECT_EQ(searched[1].facet, 9);
+  EXPECT_TRUE(searched[1].unseen);
+  EXPECT_EQ(searched[2].facet, 4);
+  EXPECT_FALSE(searched[2].unseen);
+  EXPECT_EQ(searched[3].facet, 6);
+  EXPECT_TRUE(searched[3].unseen);
+  // Found again, the locked facet must land a tenth of its 40 beams; an unseen one, locked
+  // or not, the search's own minimum.
+  EXPECT_EQ(searched[2].min_explained, 4);
+  EXPECT_EQ(searched[0].min_explained, 0);
+  EXPECT_EQ(searched[1].min_explained, 0);
+  EXPECT_EQ(searched[3].min_explained, 0);
 }
 
 // A beam meeting a facet twice is one of its beams, not two: facet 0's 40 beams, each
