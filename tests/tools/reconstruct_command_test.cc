@@ -120,26 +120,18 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
                        " --rig " + kRig + stone);
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("one --rig for all photos or one per --photo"), std::string::npos);
+  // The demo photo with an option that makes no sense: exit 2 and a line naming it.
+  auto refused = [&](const std::string& option, const std::string& message) {
+    const test::CliRun r = test::facetlab("reconstruct --photo " + kDemo +
+                                          "chaton_photo.png --rig " + kRig + stone + " " + option);
+    EXPECT_EQ(r.exit_code, 2) << option << ": " << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos) << option << ": " << r.out;
+  };
   // A nonsensical prior.
-  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --prior-normal-deg -1");
-  EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--prior-normal-deg"), std::string::npos) << run.out;
-  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --flux-sigma-decades -0.1");
-  EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--flux-sigma-decades"), std::string::npos) << run.out;
-  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --flux-distance-sigma-mm nan");
-  EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--flux-distance-sigma-mm: must be a finite number >= 0"),
-            std::string::npos)
-      << run.out;
-  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --prior-laser-deg -0.5");
-  EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--prior-laser-deg: must be a finite number >= 0"), std::string::npos)
-      << run.out;
+  refused("--prior-normal-deg -1", "--prior-normal-deg");
+  refused("--flux-sigma-decades -0.1", "--flux-sigma-decades");
+  refused("--flux-distance-sigma-mm nan", "--flux-distance-sigma-mm: must be a finite number >= 0");
+  refused("--prior-laser-deg -0.5", "--prior-laser-deg: must be a finite number >= 0");
   // Detections that match nothing: a detections JSON with one far-off trace.
   write_file_atomically(dir + "/far.json",
                         R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"
@@ -152,12 +144,8 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("broken.json: /traces/0/pixel"), std::string::npos) << run.out;
   // An unknown parameterisation, and the cut model of a stone that has no cut parameters.
-  run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig + stone +
-                       " --model symmetric");
-  EXPECT_EQ(run.exit_code, 2) << run.out;
-  EXPECT_NE(run.out.find("--model: must be facets, cut, cut+facets or tiers, not 'symmetric'"),
-            std::string::npos)
-      << run.out;
+  refused("--model symmetric",
+          "--model: must be facets, cut, cut+facets or tiers, not 'symmetric'");
   run = test::facetlab("reconstruct --photo " + kDemo + "chaton_photo.png --rig " + kRig +
                        " --stone " + kSource + "/testdata/trichecker12.asc --out " + out +
                        " --model cut");
