@@ -6,6 +6,9 @@ option(FACETLAB_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(FACETLAB_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(FACETLAB_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(FACETLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Off by default so that a newer compiler's new warnings do not stop a user's build;
+# scripts/build (and so scripts/test and CI) turns it on.
+option(FACETLAB_WERROR "Treat compiler warnings in facetlab's own code as errors" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -19,9 +22,12 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CGAL REQUIRED)
 find_package(CLI11 REQUIRED)
 
+# In dependency order: each folder uses only those above it.
+add_subdirectory(util)
 add_subdirectory(forward)
+add_subdirectory(rig)
+add_subdirectory(render)
 add_subdirectory(vision)
-add_subdirectory(calib)
 add_subdirectory(inverse)
 add_subdirectory(tools)
 

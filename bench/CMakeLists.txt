@@ -1,8 +1,15 @@
-file(GLOB facetlab_bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
-foreach(source ${facetlab_bench_sources})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE facetlab_forward facetlab_calib facetlab_vision facetlab_inverse facetlab_cli benchmark::benchmark)
+# Google Benchmark programs, one per stage; bench/write_performance_md.sh runs them and puts
+# their tables into docs/performance.md.
+set(facetlab_benchmarks
+  correspondence_bench
+  detect_bench
+  polygon_clip_bench
+  reconstruct_bench
+  render_bench
+  tracer_bench)
+foreach(name ${facetlab_benchmarks})
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE facetlab_cli benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE FACETLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   facetlab_project_target(${name})
 endforeach()

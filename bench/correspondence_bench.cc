@@ -1,4 +1,4 @@
-// match_traces on the first-round problem of issue 6: 300 predicted traces in a 2000 x 2000
+// match_traces on the first-round problem of a brilliant fit: 300 predicted traces in a 2000 x 2000
 // image (a third of them in clusters of 10-20 px spacing), 400 detections (70 % of the
 // predicted, displaced by a global shift plus a smooth field plus noise, and 190 spurious).
 

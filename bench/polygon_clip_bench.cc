@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "forward/beam_split.h"
-#include "forward/error.h"
 #include "forward/polygon2.h"
 #include "forward/stone_geometry.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

@@ -1,4 +1,4 @@
-// The reconstruction of issue 6 (inverse::reconstruct), timed and scored against the truth.
+// The reconstruction (inverse::reconstruct), timed and scored against the truth.
 //
 // - BM_Chaton_FromDemoPhoto: detection + fit of testdata/demo/chaton_photo.png (2000 x 2000,
 //   a rendered photo of a perturbed chaton; testdata/demo/README.md). Target: < 2 s on one
@@ -42,17 +42,17 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
 #include "forward/cuts.h"
-#include "forward/error.h"
 #include "forward/stone_file.h"
 #include "inverse/correspondence.h"
 #include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
 #include "inverse/reconstruct.h"
 #include "inverse/stone_comparison.h"
+#include "rig/rig_json.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 #include "tools/reconstruct_job.h"
 
@@ -62,7 +62,7 @@ using namespace facetlab;
 using inverse::ReconstructOptions;
 using inverse::ReconstructResult;
 
-// The basin's success criterion: issue 6's chaton accuracy target.
+// The basin's success criterion: the chaton accuracy target (every facet within 0.02 deg).
 constexpr double kSuccessDeg = 0.02;
 
 std::string source_path(const std::string& relative) {
@@ -72,7 +72,7 @@ std::string source_path(const std::string& relative) {
 struct DemoData {
   forward::Stone cad;
   forward::Stone truth;
-  calib::Rig rig;  // the nominal rig the fit is given
+  rig::Rig rig;  // the nominal rig the fit is given
   forward::StonePose truth_pose;
 };
 
@@ -81,9 +81,9 @@ const DemoData& demo() {
     DemoData d;
     d.cad = forward::read_stone_file(source_path("testdata/demo/chaton_8mm_cad.json"));
     d.truth = forward::read_stone_file(source_path("testdata/demo/chaton_8mm_truth.json"));
-    d.rig = calib::read_rig_file(source_path("testdata/rigs/lab_plane.json"));
+    d.rig = rig::read_rig_file(source_path("testdata/rigs/lab_plane.json"));
     d.truth_pose =
-        calib::read_rig_file(source_path("testdata/demo/lab_plane_truth_pose.json")).stone_pose;
+        rig::read_rig_file(source_path("testdata/demo/lab_plane_truth_pose.json")).stone_pose;
     return d;
   }();
   return data;
@@ -156,7 +156,7 @@ BENCHMARK(BM_Chaton_FromDemoPhoto)->Unit(benchmark::kMillisecond)->Iterations(3)
 // The reconstruct test's case (tests/inverse/reconstruct_test.cc): facets off by up to
 // 0.5 deg and 20 um, tilt 0.5 deg, ~58 um off-centre.
 void BM_ChatonFit_Synthetic(benchmark::State& state) {
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::Stone cad = inverse::testing::chaton_8mm();
   const forward::Stone truth = inverse::testing::perturbed(cad, 0.5, 0.02, 11);
   const forward::StonePose pose =
@@ -236,8 +236,7 @@ BENCHMARK(BM_Trade_SolverTolerance)
     ->Iterations(1);
 
 // The worst rig-frame normal error of one basin trial; +inf when the fit gives up.
-double basin_trial(const forward::Stone& cad, const calib::Rig& rig, double max_deg,
-                   unsigned seed) {
+double basin_trial(const forward::Stone& cad, const rig::Rig& rig, double max_deg, unsigned seed) {
   const forward::Stone truth = inverse::testing::perturbed(cad, max_deg, 0.02, 100 + seed);
   // Tilt and offset directions differ per seed; the offset is always 50 um.
   const double azimuth_deg = 47.0 * seed;
@@ -259,7 +258,7 @@ double basin_trial(const forward::Stone& cad, const calib::Rig& rig, double max_
 // Argument: the largest facet perturbation (and the stone's tilt), in 0.01 deg.
 void BM_Basin(benchmark::State& state) {
   constexpr unsigned kSeeds = 8;
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::Stone cad = inverse::testing::chaton_8mm();
   const double max_deg = 0.01 * static_cast<double>(state.range(0));
   std::vector<double> worst_deg;
@@ -340,7 +339,7 @@ void BM_CutModel_Synthetic(benchmark::State& state) {
                                                      ? inverse::testing::brilliant_off_cad_cut()
                                                      : inverse::testing::chaton_off_cad_cut();
   const forward::Stone truth = forward::make_cut(cad.cut->type, true_cut, cad.material);
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =
       inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
   const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
@@ -378,7 +377,7 @@ void BM_TierModel_Synthetic(benchmark::State& state) {
                                   : inverse::testing::chaton_off_cad_cut(),
                         cad.material);
   cad.cut.reset();
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =
       inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
   const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
@@ -407,7 +406,7 @@ void BM_CutThenFacets_Synthetic(benchmark::State& state) {
   const forward::Stone design =
       forward::make_cut("round_brilliant", inverse::testing::brilliant_off_cad_cut(), cad.material);
   const forward::Stone truth = inverse::testing::perturbed(design, facet_deg, 0.01, seed);
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =
       inverse::testing::tilted_pose(rig, 0.4, 50.0 * seed, Eigen::Vector3d(0.04, 0.02, 0.0));
   const auto photo = inverse::testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, seed);
@@ -442,7 +441,7 @@ void BM_LaserTilt_Synthetic(benchmark::State& state) {
       brilliant ? forward::make_cut("round_brilliant", inverse::testing::brilliant_off_cad_cut(),
                                     cad.material)
                 : inverse::testing::perturbed(cad, 0.5, 0.02, 10 + seed);
-  const calib::Rig rig = inverse::testing::lab_rig();
+  const rig::Rig rig = inverse::testing::lab_rig();
   const forward::StonePose pose =
       inverse::testing::tilted_pose(rig, 0.4, 70.0 * seed, Eigen::Vector3d(0.04, -0.03, 0.0));
   const double azimuth_rad = 50.0 * seed * M_PI / 180.0;

@@ -1,15 +1,19 @@
-// Renderer speed (issue 4): a 2000 x 2000 photo of a round brilliant on the shipped plane
+// Renderer speed: a 2000 x 2000 photo of a round brilliant on the shipped plane
 // rig (testdata/rigs/lab_plane.json), tracing done once outside the timing loop. Counters:
 // exit beams on the screen and rendered traces.
 #include <benchmark/benchmark.h>
 
-#include "calib/photo_renderer.h"
-#include "calib/rig.h"
-#include "calib/rig_json.h"
 #include "forward/cuts.h"
 #include "forward/tracer.h"
+#include "render/photo_renderer.h"
+#include "rig/rig.h"
+#include "rig/rig_json.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::read_rig_file;
+using rig::Rig;
+using rig::scene_for_rig;
 namespace {
 
 struct Prepared {
@@ -53,6 +57,6 @@ void BM_RenderPhotoWithNoise(benchmark::State& state) {
 BENCHMARK(BM_RenderPhotoWithNoise)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace facetlab::calib
+}  // namespace facetlab::render
 
 BENCHMARK_MAIN();

@@ -1,4 +1,4 @@
-// Tracer speed against the user's accuracy knobs (issue 3): a chaton (17 facets) and a round
+// Tracer speed against the user's accuracy knobs: a chaton (17 facets) and a round
 // brilliant (57) lit along the axis by a disc beam wider than the stone, for flux cut-offs
 // 1e-2 ... 1e-8 (depth 40) and for depth limits 4 ... 32 (cut-off 1e-8). Counters: exit
 // beams, beams created, and the untraced fraction of the input flux. The stone's solid is

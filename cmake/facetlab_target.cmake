@@ -1,13 +1,10 @@
-# facetlab_project_target(TARGET): the settings every target of ours carries: C++17,
-# warnings as errors for our own code, and the optional sanitizers. Third-party headers
+# facetlab_project_target(TARGET): the settings every target of ours carries: C++17, the
+# warnings (as errors with FACETLAB_WERROR) for our own code, and the optional sanitizers. Third-party headers
 # are included as SYSTEM by their imported targets, so their warnings stay out.
 function(facetlab_project_target target)
   target_compile_features(${target} PUBLIC cxx_std_17)
-  get_target_property(type ${target} TYPE)
-  if(type STREQUAL "INTERFACE_LIBRARY")
-    return()
-  endif()
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
+                                            $<$<BOOL:${FACETLAB_WERROR}>:-Werror>)
   if(FACETLAB_BUILD_FUZZERS)
     # Coverage instrumentation for libFuzzer in every target the fuzzers link.
     target_compile_options(${target} PUBLIC -fsanitize=fuzzer-no-link)

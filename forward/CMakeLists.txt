@@ -1,9 +1,30 @@
-# Sources are globbed so that adding a file needs no edit here; CONFIGURE_DEPENDS makes
-# the build notice new files.
-file(GLOB facetlab_forward_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
-     ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
-add_library(facetlab_forward STATIC ${facetlab_forward_sources})
+# The stone, its optics and the beam tracer: everything the simulation needs, and nothing
+# of cameras, photos or fitting.
+add_library(facetlab_forward STATIC
+  absorption.cc
+  beam_split.cc
+  cuts.cc
+  cuts/chaton.cc
+  cuts/cut_info.cc
+  cuts/facet_labels.cc
+  cuts/flat.cc
+  cuts/prism.cc
+  cuts/round_brilliant.cc
+  cuts/square.cc
+  gemcad_asc.cc
+  material.cc
+  mesh_export.cc
+  polygon2.cc
+  scene_json.cc
+  stone.cc
+  stone_file.cc
+  stone_geometry.cc
+  stone_json.cc
+  stone_summary.cc
+  svg_drawing.cc
+  trace_json.cc
+  tracer.cc)
 target_include_directories(facetlab_forward PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(facetlab_forward PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+target_link_libraries(facetlab_forward PUBLIC facetlab_util Eigen3::Eigen nlohmann_json::nlohmann_json
                                        PRIVATE CGAL::CGAL)
 facetlab_project_target(facetlab_forward)

@@ -6,7 +6,7 @@
 
 #include <Eigen/QR>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

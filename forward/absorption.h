@@ -1,9 +1,9 @@
 #pragma once
 
-// Beer's-law absorption of an elementary beam (seed ch. 7.3, eq. 7.11-7.33): the flux
+// Beer's-law absorption of an elementary beam (thesis ch. 7.3, eq. 7.11-7.33): the flux
 // factor of a beam whose rays travel different lengths through the absorbing stone.
 //
-// After rectification (seed Fig. 7.4) the beam is a prism over its convex cross-section
+// After rectification (thesis Fig. 7.4) the beam is a prism over its convex cross-section
 // polygon (x, y in mm, in any 2D frame of the perpendicular cross-section), and the path
 // length in the stone is linear, d(x, y) = a x + b y + c (mm). The Stokes vector of the
 // exiting flux is (product of Mueller matrices) s0 times

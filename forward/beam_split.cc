@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

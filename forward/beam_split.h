@@ -1,6 +1,6 @@
 #pragma once
 
-// Splitting a collimated beam among the facets of a convex stone (seed ch. 6, the "split"
+// Splitting a collimated beam among the facets of a convex stone (thesis ch. 6, the "split"
 // edges S of the beam graph): the purely geometric step before reflection and refraction.
 //
 // A beam is a bundle of parallel rays along the unit direction d with a convex polygonal

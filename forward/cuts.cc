@@ -2,7 +2,7 @@
 
 #include <functional>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

@@ -1,6 +1,6 @@
 // GemCad text design reader (.asc).
 //
-// Records (one per line, first token names the record; see ../shared/data/README.md):
+// Records (one per line, first token names the record; docs/formats.md lists them):
 //   GemCad <version>                  file signature; the version is not needed
 //   g <gear> <location>               index gear (integer teeth, sign = direction) and offset
 //   y <symmetry> [y|n]                symmetry the designer used; the tiers already list
@@ -36,8 +36,8 @@
 #include <system_error>
 #include <vector>
 
-#include "forward/error.h"
 #include "forward/stone_geometry.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

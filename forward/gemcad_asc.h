@@ -13,9 +13,10 @@ struct AscOptions {
   double girdle_diameter_mm = 10.0;
 };
 
-// Reads a GemCad text design (.asc; records in ../shared/data/README.md): LF or CRLF line
+// Reads a GemCad text design (.asc; its records in docs/formats.md): LF or CRLF line
 // ends, Windows-1252 names (converted to UTF-8), continuation lines, fractional indices,
 // negative gears. Throws InputError naming the file, the line and the problem.
-Stone parse_gemcad_asc(const std::string& bytes, const std::string& file, const AscOptions& options);
+Stone parse_gemcad_asc(const std::string& bytes, const std::string& file,
+                       const AscOptions& options);
 
 }  // namespace facetlab::forward

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 
@@ -38,7 +38,8 @@ double AbsorptionModel::at(double wavelength_nm) const {
   const auto& x = table_wavelength_nm;
   if (wavelength_nm <= x.front()) return table_per_mm.front();
   if (wavelength_nm >= x.back()) return table_per_mm.back();
-  const size_t hi = static_cast<size_t>(std::upper_bound(x.begin(), x.end(), wavelength_nm) - x.begin());
+  const size_t hi =
+      static_cast<size_t>(std::upper_bound(x.begin(), x.end(), wavelength_nm) - x.begin());
   const size_t lo = hi - 1;
   const double t = (wavelength_nm - x[lo]) / (x[hi] - x[lo]);
   return table_per_mm[lo] + t * (table_per_mm[hi] - table_per_mm[lo]);

@@ -13,14 +13,14 @@ struct RefractiveIndexModel {
   enum class Kind { kConstant, kCauchy, kSellmeier };
   Kind kind = Kind::kConstant;
   double constant = 1.5;
-  std::vector<double> cauchy;        // A, B [um^2], C [um^4] (C optional)
-  std::vector<double> sellmeier_b;   // dimensionless
-  std::vector<double> sellmeier_c;   // um^2
+  std::vector<double> cauchy;       // A, B [um^2], C [um^4] (C optional)
+  std::vector<double> sellmeier_b;  // dimensionless
+  std::vector<double> sellmeier_c;  // um^2
 
   double at(double wavelength_nm) const;
 };
 
-// Absorption coefficient beta of Beer's law (seed eq. 7.3), per mm. Either one constant or
+// Absorption coefficient beta of Beer's law (thesis eq. 7.3), per mm. Either one constant or
 // a table over wavelength, interpolated linearly and held constant beyond its ends.
 struct AbsorptionModel {
   double constant_per_mm = 0.0;

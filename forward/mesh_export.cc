@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

@@ -7,7 +7,7 @@ namespace facetlab::forward {
 
 // What cut one side of a beam's cross-section: the stone edge between two facets (the beam
 // was split along that edge's shadow), or nothing (the side came from the beam's original
-// outline). Edge protrusions (seed ch. 8) are emitted from the labelled sides.
+// outline). Edge protrusions (thesis ch. 8) are emitted from the labelled sides.
 struct SideLabel {
   int facet_a = -1;  // the lower facet index of the edge, or -1 for "none"
   int facet_b = -1;  // the higher one

@@ -4,9 +4,9 @@
 #include <Eigen/LU>
 #include <cmath>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::forward {
 namespace {

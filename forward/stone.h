@@ -18,13 +18,13 @@ struct Facet {
   double distance_mm = 0.0;
 };
 
-// How the edge between two facets is rounded (seed ch. 8). The cross-section of the rounded
+// How the edge between two facets is rounded (thesis ch. 8). The cross-section of the rounded
 // edge is described by its curvature as the surface normal turns from facet a's normal to
 // facet b's: a constant radius is one value; a profile gives curvature at evenly spaced
 // steps of that turn (linear in between), so flatter or sharper edge middles can be modelled.
 struct EdgeProfile {
-  double radius_mm = 0.0;                      // used when curvature_per_mm is empty
-  std::vector<double> curvature_per_mm;        // 1/mm, samples along the turn, >= 2 values
+  double radius_mm = 0.0;                // used when curvature_per_mm is empty
+  std::vector<double> curvature_per_mm;  // 1/mm, samples along the turn, >= 2 values
 };
 
 struct EdgeOverride {
@@ -40,7 +40,7 @@ struct EdgeRounding {
 
 // The parametric cut a stone was made from, so that a fit can move the same parameters.
 struct CutSource {
-  std::string type;                       // "chaton", "round_brilliant", ...
+  std::string type;                          // "chaton", "round_brilliant", ...
   std::map<std::string, double> parameters;  // in the cut's documented units (deg, %, mm)
 };
 

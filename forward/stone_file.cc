@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cctype>
 
-#include "forward/atomic_file.h"
 #include "forward/stone_geometry.h"
 #include "forward/stone_json.h"
+#include "util/atomic_file.h"
 
 namespace facetlab::forward {
 namespace {
@@ -13,7 +13,8 @@ namespace {
 bool has_extension(const std::string& path, const std::string& extension) {
   if (path.size() < extension.size()) return false;
   std::string tail = path.substr(path.size() - extension.size());
-  std::transform(tail.begin(), tail.end(), tail.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(tail.begin(), tail.end(), tail.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return tail == extension;
 }
 

@@ -19,7 +19,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

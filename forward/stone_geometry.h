@@ -20,9 +20,9 @@ struct PolyhedronEdge {
 // (CGAL Epeck) and rounded to double only at the end, so vertices where many facets meet
 // (a culet, the table corners of a brilliant) come out as one vertex.
 struct StoneGeometry {
-  std::vector<Eigen::Vector3d> vertices_in_stone;      // mm
-  std::vector<std::vector<int>> facet_polygons;         // per facet: vertex indices, CCW seen
-                                                        // from outside; empty if redundant
+  std::vector<Eigen::Vector3d> vertices_in_stone;  // mm
+  std::vector<std::vector<int>> facet_polygons;    // per facet: vertex indices, CCW seen
+                                                   // from outside; empty if redundant
   std::vector<PolyhedronEdge> edges;
   std::vector<std::string> redundant_facets;  // planes that do not bound the solid in an area
   std::vector<std::string> tiny_facets;       // bounding, but with area below the tolerance

@@ -2,8 +2,8 @@
 
 #include <set>
 
-#include "forward/error.h"
-#include "forward/json_access.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::forward {
 namespace {
@@ -74,7 +74,8 @@ Material material_from_json(const JsonPlace& place) {
   } else if (!named_material(material.name)) {
     place.fail("needs refractive_index, or a name from the material table");
   }
-  if (place.has("absorption_per_mm")) material.absorption = absorption_from_json(place["absorption_per_mm"]);
+  if (place.has("absorption_per_mm"))
+    material.absorption = absorption_from_json(place["absorption_per_mm"]);
   validate_material(material, place.file() + ": " + place.where() + ": ");
   return material;
 }
@@ -83,7 +84,8 @@ EdgeProfile profile_from_json(const JsonPlace& place) {
   EdgeProfile profile;
   if (place.has("curvature_per_mm")) {
     profile.curvature_per_mm = place["curvature_per_mm"].numbers();
-    if (profile.curvature_per_mm.size() < 2) place["curvature_per_mm"].fail("needs at least 2 samples");
+    if (profile.curvature_per_mm.size() < 2)
+      place["curvature_per_mm"].fail("needs at least 2 samples");
     for (double c : profile.curvature_per_mm) {
       if (!(c > 0.0)) place["curvature_per_mm"].fail("curvatures must be positive");
     }
@@ -101,7 +103,8 @@ json profile_to_json(const EdgeProfile& profile) {
 
 EdgeRounding edges_from_json(const JsonPlace& place, const Stone& stone) {
   EdgeRounding edges;
-  edges.rounding_radius_mm = place.has("rounding_radius_mm") ? place["rounding_radius_mm"].number() : 0.0;
+  edges.rounding_radius_mm =
+      place.has("rounding_radius_mm") ? place["rounding_radius_mm"].number() : 0.0;
   if (edges.rounding_radius_mm < 0.0) place["rounding_radius_mm"].fail("must be >= 0");
   if (!place.has("overrides")) return edges;
   const JsonPlace list = place["overrides"];
@@ -142,7 +145,8 @@ Stone stone_from_json(const json& document, const std::string& file) {
     Facet facet;
     facet.name = item["name"].string();
     if (facet.name.empty()) item["name"].fail("facet name is empty");
-    if (!names.insert(facet.name).second) item["name"].fail("facet name '" + facet.name + "' used twice");
+    if (!names.insert(facet.name).second)
+      item["name"].fail("facet name '" + facet.name + "' used twice");
     facet.group = item.has("group") ? item["group"].string() : "";
     facet.normal_in_stone = item["normal"].unit_vector3();
     facet.distance_mm = item["distance"].number();
@@ -180,7 +184,9 @@ json stone_to_json(const Stone& stone) {
   document["material"] = material;
   json facets = json::array();
   for (const Facet& f : stone.facets) {
-    facets.push_back({{"name", f.name}, {"group", f.group}, {"normal", to_json(f.normal_in_stone)},
+    facets.push_back({{"name", f.name},
+                      {"group", f.group},
+                      {"normal", to_json(f.normal_in_stone)},
                       {"distance", f.distance_mm}});
   }
   document["facets"] = facets;
@@ -205,6 +211,8 @@ json stone_to_json(const Stone& stone) {
   return document;
 }
 
-std::string format_stone_json(const Stone& stone) { return dump_json(stone_to_json(stone)); }
+std::string format_stone_json(const Stone& stone) {
+  return dump_json(stone_to_json(stone));
+}
 
 }  // namespace facetlab::forward

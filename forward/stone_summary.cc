@@ -22,7 +22,8 @@ void add_tier(std::vector<TierAngle>& tiers, const std::string& group, double an
 
 double girdle_diameter_mm(const StoneGeometry& geometry) {
   double radius = 0.0;
-  for (const auto& v : geometry.vertices_in_stone) radius = std::max(radius, std::hypot(v.x(), v.y()));
+  for (const auto& v : geometry.vertices_in_stone)
+    radius = std::max(radius, std::hypot(v.x(), v.y()));
   return 2.0 * radius;
 }
 

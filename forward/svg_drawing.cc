@@ -5,9 +5,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "forward/error.h"
-#include "forward/markup_text.h"
 #include "forward/mesh_export.h"
+#include "util/error.h"
+#include "util/markup_text.h"
 
 namespace facetlab::forward {
 namespace {

@@ -11,7 +11,7 @@
 namespace facetlab::forward {
 
 // A side of an exit beam's cross-section that a stone edge cut: the origin of an edge
-// protrusion (seed ch. 8). The tangent is filled by the rounded-edge model (a later issue).
+// protrusion (thesis ch. 8). The tangent is filled by the rounded-edge model (a later issue).
 struct ExitBeamEdge {
   int facet_a = -1;
   int facet_b = -1;
@@ -58,7 +58,7 @@ struct EnergyBalance {
   }
 };
 
-// Beam tree (seed ch. 6.2): nodes are beam segments; edges S (split), R (reflection),
+// Beam tree (thesis ch. 6.2): nodes are beam segments; edges S (split), R (reflection),
 // T (transmission). The root of each input beam's tree has depth 1.
 struct BeamTreeNode {
   int parent = -1;

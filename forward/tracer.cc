@@ -7,9 +7,9 @@
 
 #include "forward/absorption.h"
 #include "forward/beam_split.h"
-#include "forward/error.h"
 #include "forward/optics/stokes_frame.h"
 #include "forward/stone_geometry.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

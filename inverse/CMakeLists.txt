@@ -1,13 +1,26 @@
-# Parameterisations of a stone, correspondence, the Ceres fit, covariance and reports.
+# Prediction, correspondence, the Ceres fit and its covariance, and the cut models.
 # dlib is used header-only (its Hungarian solver), so it needs no link.
 find_package(Ceres REQUIRED)
-file(GLOB facetlab_inverse_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-if(facetlab_inverse_sources)
-  add_library(facetlab_inverse STATIC ${facetlab_inverse_sources})
-  target_include_directories(facetlab_inverse PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(facetlab_inverse PUBLIC facetlab_forward facetlab_calib Ceres::ceres)
-  facetlab_project_target(facetlab_inverse)
-else()
-  add_library(facetlab_inverse INTERFACE)
-  target_link_libraries(facetlab_inverse INTERFACE facetlab_forward facetlab_calib)
-endif()
+add_library(facetlab_inverse STATIC
+  correspondence.cc
+  cut_fit.cc
+  cut_model.cc
+  distance_slopes.cc
+  facet_search.cc
+  facet_tiers.cc
+  fit_covariance.cc
+  fit_json.cc
+  fit_parameters.cc
+  fit_problem.cc
+  fit_results.cc
+  flux_agreement.cc
+  gauge.cc
+  laser_tilt.cc
+  pixel_grid.cc
+  prediction.cc
+  reconstruct.cc
+  stone_comparison.cc
+  vote_support.cc)
+target_include_directories(facetlab_inverse PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(facetlab_inverse PUBLIC facetlab_rig facetlab_forward Ceres::ceres)
+facetlab_project_target(facetlab_inverse)

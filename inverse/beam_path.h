@@ -1,6 +1,6 @@
 #pragma once
 
-// One ray along a fixed facet path (seed ch. 6: a leaf of the beam tree is a sequence of
+// One ray along a fixed facet path (thesis ch. 6: a leaf of the beam tree is a sequence of
 // facets and events), templated on the scalar so the fit differentiates it with ceres::Jet.
 // The optics are forward/optics/snell.h's, the very functions the tracer uses; this file
 // only adds the ray-plane steps between them.
@@ -17,11 +17,9 @@
 #include "forward/cuts/plane.h"
 #include "forward/optics/snell.h"
 #include "forward/stone.h"
+#include "util/vec.h"
 
 namespace facetlab::inverse {
-
-template <typename T>
-using Vec3 = Eigen::Matrix<T, 3, 1>;
 
 template <typename T>
 struct Ray {

@@ -14,9 +14,9 @@
 #include <numeric>
 #include <string>
 
-#include "forward/error.h"
 #include "inverse/pixel_grid.h"
 #include "inverse/vote_support.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {

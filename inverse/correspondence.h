@@ -1,6 +1,6 @@
 #pragma once
 
-// Correspondence between predicted and detected traces (issue 6; seed ch. 4.4, 8): which
+// Correspondence between predicted and detected traces (thesis ch. 4.4, 8): which
 // detected spot on the photo is which simulated exit beam. The fit alternates
 //   simulate -> predicted traces (pixels) -> match_traces -> Ceres fit -> re-simulate ->
 //   match_traces with a tighter gate,

@@ -6,8 +6,8 @@
 #include <cstdio>
 
 #include "forward/cuts.h"
-#include "forward/error.h"
 #include "inverse/facet_tiers.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {

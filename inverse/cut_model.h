@@ -1,6 +1,6 @@
 #pragma once
 
-// The cut's own parameters as the parameterisation of a fit (seed ch. 4.4: the "strong
+// The cut's own parameters as the parameterisation of a fit (thesis ch. 4.4: the "strong
 // prior model"): instead of every facet free (4 numbers per facet), the few numbers a
 // cutter sets (crown and pavilion angles, table, star and lower-girdle lengths, girdle
 // diameter, ...) and the facets follow through the same templated plane construction that

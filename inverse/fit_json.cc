@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "forward/json_access.h"
 #include "forward/stone_json.h"
+#include "util/json_access.h"
 
 namespace facetlab::inverse {
 namespace {

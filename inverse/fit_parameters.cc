@@ -39,13 +39,13 @@ forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParamet
   return stone;
 }
 
-Eigen::Matrix3d seat_base_rotation(const calib::Rig& rig, double turn_deg) {
+Eigen::Matrix3d seat_base_rotation(const rig::Rig& rig, double turn_deg) {
   const double turn_rad = turn_deg * M_PI / 180.0;
   return rig.stone_pose.rig_from_stone_rotation *
          Eigen::AngleAxisd(turn_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-forward::StonePose photo_pose(const calib::Rig& rig, double turn_deg, const SeatPose& seat) {
+forward::StonePose photo_pose(const rig::Rig& rig, double turn_deg, const SeatPose& seat) {
   Eigen::Matrix3d seat_rotation;
   ceres::AngleAxisToRotationMatrix(seat.rotation_aa.data(),
                                    ceres::ColumnMajorAdapter3x3(seat_rotation.data()));

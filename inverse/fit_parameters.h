@@ -12,10 +12,10 @@
 #include <set>
 #include <vector>
 
-#include "calib/rig.h"
 #include "forward/cuts/plane.h"
 #include "forward/scene.h"
 #include "forward/stone.h"
+#include "rig/rig.h"
 
 namespace facetlab::inverse {
 
@@ -51,9 +51,9 @@ forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParamet
 
 // The rotation carrying the stone frame to the rig frame before the seat perturbation:
 // R_nominal R_z(turn).
-Eigen::Matrix3d seat_base_rotation(const calib::Rig& rig, double turn_deg);
+Eigen::Matrix3d seat_base_rotation(const rig::Rig& rig, double turn_deg);
 
 // The full rig_from_stone pose of a photo.
-forward::StonePose photo_pose(const calib::Rig& rig, double turn_deg, const SeatPose& seat);
+forward::StonePose photo_pose(const rig::Rig& rig, double turn_deg, const SeatPose& seat);
 
 }  // namespace facetlab::inverse

@@ -2,7 +2,7 @@
 
 namespace facetlab::inverse {
 
-std::array<Eigen::Vector3d, 2> laser_tilt_axes(const calib::Laser& laser) {
+std::array<Eigen::Vector3d, 2> laser_tilt_axes(const rig::Laser& laser) {
   const Eigen::Vector3d d = laser.direction_in_rig.normalized();
   Eigen::Vector3d first = Eigen::Vector3d::UnitX() - d.x() * d;
   // |d.x| > 0.87: x is too close to the beam to give a well-conditioned axis.
@@ -11,8 +11,8 @@ std::array<Eigen::Vector3d, 2> laser_tilt_axes(const calib::Laser& laser) {
   return {first, first.cross(d)};
 }
 
-calib::Rig rig_with_laser_tilt(const calib::Rig& rig, const std::array<double, 2>& tilt_rad) {
-  calib::Rig tilted = rig;
+rig::Rig rig_with_laser_tilt(const rig::Rig& rig, const std::array<double, 2>& tilt_rad) {
+  rig::Rig tilted = rig;
   const Eigen::Vector3d w = laser_tilt_rotation(rig.laser, tilt_rad.data());
   tilted.laser.direction_in_rig += rotation_change(w, rig.laser.direction_in_rig);
   if (rig.laser.s_axis_in_rig)
@@ -22,7 +22,7 @@ calib::Rig rig_with_laser_tilt(const calib::Rig& rig, const std::array<double, 2
 
 std::vector<PredictedBeam> predict_traces_with_laser_tilt(const forward::Stone& stone,
                                                           const forward::StonePose& rig_from_stone,
-                                                          const calib::Rig& nominal_rig,
+                                                          const rig::Rig& nominal_rig,
                                                           const std::array<double, 2>& tilt_rad,
                                                           const PredictionOptions& options) {
   std::vector<PredictedBeam> beams =

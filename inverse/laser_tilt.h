@@ -1,6 +1,6 @@
 #pragma once
 
-// The laser-direction nuisance of a photo (issue 6: "laser direction"): the laser beam
+// The laser-direction nuisance of a photo (a fitted nuisance): the laser beam
 // tilted by a small rotation about the point laser.through_in_rig, given as two angles
 // (rad) about the two axes across the nominal beam that laser_tilt_axes names (rig x and
 // y for a laser along -z). A turn about the beam's own axis is left out: a round beam of
@@ -16,17 +16,17 @@
 #include <cmath>
 #include <vector>
 
-#include "calib/rig.h"
 #include "forward/stone.h"
 #include "inverse/beam_path.h"
 #include "inverse/prediction.h"
+#include "rig/rig.h"
 
 namespace facetlab::inverse {
 
 // The two tilt axes across the nominal laser direction: the rig x axis made perpendicular
 // to it (the y axis when the laser runs nearly along x), and that axis crossed with the
 // direction. For a laser along -z they are rig x and rig y.
-std::array<Eigen::Vector3d, 2> laser_tilt_axes(const calib::Laser& laser);
+std::array<Eigen::Vector3d, 2> laser_tilt_axes(const rig::Laser& laser);
 
 // R(w) q - q for the rotation w (angle-axis, rad), by Rodrigues' formula written so that it
 // is exactly zero when w is (a fit whose tilt stays zero gives bit-identical results to one
@@ -48,7 +48,7 @@ Vec3<T> rotation_change(const Vec3<T>& w, const Vec3<T>& q) {
 
 // The rotation vector (rad) of a tilt.
 template <typename T>
-Vec3<T> laser_tilt_rotation(const calib::Laser& laser, const T* tilt_rad) {
+Vec3<T> laser_tilt_rotation(const rig::Laser& laser, const T* tilt_rad) {
   const std::array<Eigen::Vector3d, 2> axes = laser_tilt_axes(laser);
   return tilt_rad[0] * axes[0].cast<T>() + tilt_rad[1] * axes[1].cast<T>();
 }
@@ -56,7 +56,7 @@ Vec3<T> laser_tilt_rotation(const calib::Laser& laser, const T* tilt_rad) {
 // The beam's central ray as it leaves the laser tilted by tilt_rad: its start on the
 // nominal laser turned about the laser's pivot point.
 template <typename T>
-Ray<T> tilted_start(const calib::Laser& laser, const PredictedBeam& beam, const T* tilt_rad) {
+Ray<T> tilted_start(const rig::Laser& laser, const PredictedBeam& beam, const T* tilt_rad) {
   const Vec3<T> w = laser_tilt_rotation(laser, tilt_rad);
   const Vec3<T> start = beam.start_in_rig.cast<T>();
   const Vec3<T> direction = beam.start_direction_in_rig.cast<T>();
@@ -65,13 +65,13 @@ Ray<T> tilted_start(const calib::Laser& laser, const PredictedBeam& beam, const 
 }
 
 // The rig with its laser tilted: direction and polarisation axis turned.
-calib::Rig rig_with_laser_tilt(const calib::Rig& rig, const std::array<double, 2>& tilt_rad);
+rig::Rig rig_with_laser_tilt(const rig::Rig& rig, const std::array<double, 2>& tilt_rad);
 
 // predict_traces on the rig with its laser tilted, every beam's start then given on the
 // nominal laser, as beam_pixel expects it.
 std::vector<PredictedBeam> predict_traces_with_laser_tilt(const forward::Stone& stone,
                                                           const forward::StonePose& rig_from_stone,
-                                                          const calib::Rig& nominal_rig,
+                                                          const rig::Rig& nominal_rig,
                                                           const std::array<double, 2>& tilt_rad,
                                                           const PredictionOptions& options);
 

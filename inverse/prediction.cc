@@ -20,7 +20,7 @@ constexpr double kBackOffMm = 100.0;
 // The energy centroid in the image of a beam of uniform irradiance over its exit
 // cross-section: area-weighted mean of the projected cell centroids. nullopt when a cell
 // does not reach the screen or the camera.
-std::optional<Vector2d> image_energy_centroid(const calib::Rig& rig,
+std::optional<Vector2d> image_energy_centroid(const rig::Rig& rig,
                                               const std::vector<Vector3d>& cross_section_in_rig,
                                               const Vector3d& direction_in_rig, int subdivisions) {
   if (cross_section_in_rig.size() < 3) return std::nullopt;
@@ -43,10 +43,10 @@ std::optional<Vector2d> image_energy_centroid(const calib::Rig& rig,
         const int cells = (i + j + 1 < n) ? 2 : 1;
         for (int m = 0; m < cells; ++m) {
           Vector3d on_screen;
-          if (!calib::screen_point_from_ray<double>(rig.screen, centroids[m], direction_in_rig,
-                                                    &on_screen))
+          if (!rig::screen_point_from_ray<double>(rig.screen, centroids[m], direction_in_rig,
+                                                  &on_screen))
             return std::nullopt;
-          const auto pixel = calib::pixel_from_screen_point(rig, on_screen);
+          const auto pixel = rig::pixel_from_screen_point(rig, on_screen);
           if (!pixel) return std::nullopt;
           weighted += cell_area * *pixel;
           total_area += cell_area;
@@ -72,8 +72,8 @@ std::vector<forward::Plane<double>> planes_in_rig(const forward::Stone& stone,
 
 std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
                                           const forward::StonePose& rig_from_stone,
-                                          const calib::Rig& rig, const PredictionOptions& options) {
-  forward::Scene scene = calib::scene_for_rig(rig);
+                                          const rig::Rig& rig, const PredictionOptions& options) {
+  forward::Scene scene = rig::scene_for_rig(rig);
   scene.stone_pose = rig_from_stone;
   scene.limits = options.limits;
   scene.model.polarisation = true;
@@ -108,10 +108,10 @@ std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
     Ray<double> central{beam.start_in_rig, laser_direction};
     Vector3d on_screen;
     if (!follow_path(planes, beam.path, beam.events, n_stone, &central) ||
-        !calib::screen_point_from_ray<double>(rig.screen, central.origin_in_rig,
-                                              central.direction_in_rig, &on_screen))
+        !rig::screen_point_from_ray<double>(rig.screen, central.origin_in_rig,
+                                            central.direction_in_rig, &on_screen))
       continue;
-    const auto central_pixel = calib::pixel_from_screen_point(rig, on_screen);
+    const auto central_pixel = rig::pixel_from_screen_point(rig, on_screen);
     if (!central_pixel) continue;
     beam.pixel = *pixel;
     beam.correction_px = *pixel - *central_pixel;

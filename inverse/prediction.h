@@ -4,7 +4,7 @@
 // reaches the screen and the image turned into what the fit needs to move it.
 //
 // A trace's pixel is the energy centroid of its light in the image, computed as the
-// renderer does (calib/photo_renderer.h): the exit cross-section cut into small triangles,
+// renderer does (render/photo_renderer.h): the exit cross-section cut into small triangles,
 // each carried along the beam to the screen and projected through the camera. The fit moves
 // one ray per beam instead, the central ray: the input ray that leaves through the centroid
 // of the exit cross-section (the map from entry to exit along a fixed path is affine, so it
@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
 #include "forward/scene.h"
 #include "forward/stone.h"
+#include "rig/rig.h"
 
 namespace facetlab::inverse {
 
@@ -57,7 +57,7 @@ struct PredictionOptions {
 // laser hole, above the flux threshold), brightest first.
 std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
                                           const forward::StonePose& rig_from_stone,
-                                          const calib::Rig& rig, const PredictionOptions& options);
+                                          const rig::Rig& rig, const PredictionOptions& options);
 
 // The facet names of a path joined by spaces, for reports.
 std::string path_names(const forward::Stone& stone, const std::vector<int>& path);

@@ -1,6 +1,6 @@
 #pragma once
 
-// The CAD prior (seed ch. 4.4's "strong prior model"): each parameter block pulled toward
+// The CAD prior (thesis ch. 4.4's "strong prior model"): each parameter block pulled toward
 // its CAD or nominal value with the tolerance as one sigma. Small templated functors, as
 // Ceres' own examples write them.
 

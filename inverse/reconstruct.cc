@@ -9,7 +9,6 @@
 #include <optional>
 #include <set>
 
-#include "forward/error.h"
 #include "inverse/cut_fit.h"
 #include "inverse/cut_model.h"
 #include "inverse/distance_slopes.h"
@@ -23,6 +22,7 @@
 #include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {

@@ -1,6 +1,6 @@
 #pragma once
 
-// The main job (seed ch. 4.4, 8): from the CAD stone and the traces detected in one or more
+// The main job (thesis ch. 4.4, 8): from the CAD stone and the traces detected in one or more
 // screen photos, find the facet geometry that best explains them.
 //
 // The loop alternates, because the facet path of a trace changes as facets move:
@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
 #include "forward/scene.h"
 #include "forward/stone.h"
 #include "inverse/correspondence.h"
+#include "rig/rig.h"
 
 namespace facetlab::inverse {
 
@@ -29,7 +29,7 @@ namespace facetlab::inverse {
 // ch. 4.4), on top of the rig's nominal stone pose.
 struct PhotoObservation {
   std::string name;  // the photo's file, for messages and the report
-  calib::Rig rig;
+  rig::Rig rig;
   double turn_deg = 0.0;
   std::vector<DetectedTrace> detected;
 };

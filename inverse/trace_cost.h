@@ -24,10 +24,10 @@
 #include <stdexcept>
 #include <vector>
 
-#include "calib/rig.h"
 #include "inverse/beam_path.h"
 #include "inverse/laser_tilt.h"
 #include "inverse/prediction.h"
+#include "rig/rig.h"
 
 namespace facetlab::inverse {
 
@@ -38,7 +38,7 @@ namespace facetlab::inverse {
 // is carried to the rig frame as the ray reaches it, so nothing is allocated: this runs in
 // every evaluation of every trace's cost.
 template <typename T, typename PlaneOfEvent>
-bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
+bool beam_pixel_along_path(const rig::Rig& rig, const Eigen::Matrix3d& base_rotation,
                            const PredictedBeam& beam, double n_stone,
                            const PlaneOfEvent& plane_of_event, const T* seat_aa,
                            const T* seat_offset, const T* laser_tilt_rad,
@@ -55,10 +55,10 @@ bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_ro
       return false;
   }
   Vec3<T> on_screen;
-  if (!calib::screen_point_from_ray<T>(rig.screen, ray.origin_in_rig, ray.direction_in_rig,
-                                       &on_screen))
+  if (!rig::screen_point_from_ray<T>(rig.screen, ray.origin_in_rig, ray.direction_in_rig,
+                                     &on_screen))
     return false;
-  if (!calib::pixel_from_screen_point<T>(rig, on_screen, pixel)) return false;
+  if (!rig::pixel_from_screen_point<T>(rig, on_screen, pixel)) return false;
   (*pixel)[0] += beam.correction_px.x();
   (*pixel)[1] += beam.correction_px.y();
   return true;
@@ -67,7 +67,7 @@ bool beam_pixel_along_path(const calib::Rig& rig, const Eigen::Matrix3d& base_ro
 // beam_pixel_along_path for facet planes in the stone frame indexed by facet (only the
 // path's entries are read). False for a malformed path.
 template <typename T>
-bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
+bool beam_pixel(const rig::Rig& rig, const Eigen::Matrix3d& base_rotation,
                 const PredictedBeam& beam, double n_stone,
                 const std::vector<forward::Plane<T>>& planes_in_stone, const T* seat_aa,
                 const T* seat_offset, const T* laser_tilt_rad, Eigen::Matrix<T, 2, 1>* pixel) {
@@ -81,7 +81,7 @@ bool beam_pixel(const calib::Rig& rig, const Eigen::Matrix3d& base_rotation,
 
 class TracePositionCost {
  public:
-  TracePositionCost(const calib::Rig* rig, const Eigen::Matrix3d& base_rotation,
+  TracePositionCost(const rig::Rig* rig, const Eigen::Matrix3d& base_rotation,
                     const PredictedBeam& beam, const Eigen::Vector2d& detected_px, double sigma_px,
                     double n_stone)
       : rig_(rig),
@@ -115,7 +115,7 @@ class TracePositionCost {
   // The facets whose distance moves the correction without being on the path, in
   // parameter-block order after the seat's and the laser's blocks.
   const std::vector<int>& extra_distance_facets() const { return extra_facets_; }
-  const calib::Rig& rig() const { return *rig_; }
+  const rig::Rig& rig() const { return *rig_; }
   const Eigen::Matrix3d& base_rotation() const { return base_rotation_; }
   const PredictedBeam& beam() const { return beam_; }
   const Eigen::Vector2d& detected_px() const { return detected_px_; }
@@ -169,7 +169,7 @@ class TracePositionCost {
   }
 
  private:
-  const calib::Rig* rig_;
+  const rig::Rig* rig_;
   Eigen::Matrix3d base_rotation_;
   PredictedBeam beam_;
   Eigen::Vector2d detected_px_;

@@ -1,32 +1,83 @@
 include(GoogleTest)
+# OpenCV's own calibration functions are the independent references of the rig and board tests.
+find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc aruco)
 
-# One test binary per library folder; each *_test.cc in the folder joins it, with the
-# folder's other .cc files (references the tests share, e.g. forward/exact_polygons.cc).
+# One test binary per library folder. Tests in a suite whose name ends in ReleaseOnly get
+# the ctest label release_only: they repeat, at many times the cost under the sanitizers,
+# paths that smaller tests sanitize too (whole fits of several photos, renders compared
+# with predictions), so scripts/test runs them in the Release pass only.
+#   facetlab_test_binary(FOLDER SOURCES ... LINK ...)
 function(facetlab_test_binary folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
-  if(NOT sources)
-    return()
-  endif()
-  add_executable(facetlab_${folder}_tests ${sources})
-  target_link_libraries(facetlab_${folder}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(facetlab_${folder}_tests PRIVATE
-    FACETLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    FACETLAB_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
-    FACETLAB_CLI="$<TARGET_FILE:facetlab>")
-  facetlab_project_target(facetlab_${folder}_tests)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;LINK")
+  set(target facetlab_${folder}_tests)
+  list(TRANSFORM arg_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/)
+  add_executable(${target} ${arg_SOURCES})
+  target_link_libraries(${target} PRIVATE ${arg_LINK} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE FACETLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               FACETLAB_CLI="$<TARGET_FILE:facetlab>")
+  facetlab_project_target(${target})
   # The tests' own code is compiled at -O1 in every build type (the libraries they test keep
   # theirs, -O3 in Release): their loops are small next to the libraries', and at -O3 they
-  # compiled 25-30 % longer, in the largest share of scripts/test's time.
-  target_compile_options(facetlab_${folder}_tests PRIVATE -O1)
-  gtest_discover_tests(facetlab_${folder}_tests DISCOVERY_TIMEOUT 60
+  # compile 25-30 % longer.
+  target_compile_options(${target} PRIVATE -O1)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-*ReleaseOnly.*"
                        WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "*ReleaseOnly.*"
+                       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES LABELS release_only)
 endfunction()
 
-facetlab_test_binary(forward facetlab_forward)
-facetlab_test_binary(calib facetlab_calib)
-facetlab_test_binary(vision facetlab_vision)
-facetlab_test_binary(inverse facetlab_inverse)
-facetlab_test_binary(tools facetlab_cli)
-if(TARGET facetlab_tools_tests)
-  add_dependencies(facetlab_tools_tests facetlab)
-endif()
+facetlab_test_binary(forward LINK facetlab_forward SOURCES
+  absorption_test.cc
+  beam_split_test.cc
+  beam_tree_test.cc
+  cuts_test.cc
+  exact_polygons.cc
+  gemcad_asc_test.cc
+  material_test.cc
+  mesh_export_test.cc
+  optics_test.cc
+  polygon2_test.cc
+  scene_json_test.cc
+  stone_geometry_cgal_test.cc
+  stone_geometry_test.cc
+  stone_json_test.cc
+  svg_drawing_test.cc
+  trace_json_test.cc
+  tracer_test.cc)
+facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
+  camera_model_test.cc
+  rig_test.cc)
+facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
+  board_renderer_test.cc
+  photo_renderer_test.cc)
+facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
+  detect_photo_test.cc
+  protrusions_test.cc
+  rendered_photo_test.cc
+  trace_detector_test.cc)
+facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
+  beam_path_test.cc
+  correspondence_test.cc
+  cut_model_test.cc
+  distance_slopes_test.cc
+  facet_search_test.cc
+  facet_tiers_test.cc
+  fit_json_test.cc
+  flux_agreement_test.cc
+  laser_tilt_test.cc
+  pixel_grid_test.cc
+  reconstruct_test.cc
+  stone_comparison_test.cc
+  vote_support_test.cc)
+facetlab_test_binary(tools LINK facetlab_cli SOURCES
+  batch_cli_test.cc
+  cli_test.cc
+  manifest_csv_test.cc
+  polar_plot_test.cc
+  reconstruct_command_test.cc
+  render_command_test.cc
+  report_html_test.cc
+  trace_command_test.cc)
+# The CLI tests run the binary itself.
+add_dependencies(facetlab_tools_tests facetlab)

@@ -1,12 +1,25 @@
-# OpenCV draws the plots of the CLI (PNG); the libraries below forward/ do not need it.
+# The facetlab CLI: one thin command per subcommand over the libraries, the batch driver,
+# the plots and the HTML report. OpenCV draws and writes the PNGs.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
-file(GLOB facetlab_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-list(FILTER facetlab_cli_sources EXCLUDE REGEX ".*/main\\.cc$")
-add_library(facetlab_cli STATIC ${facetlab_cli_sources})
+add_library(facetlab_cli STATIC
+  batch_command.cc
+  cli.cc
+  compare_command.cc
+  detect_command.cc
+  fit_options.cc
+  manifest_csv.cc
+  polar_plot.cc
+  reconstruct_command.cc
+  reconstruct_job.cc
+  render_command.cc
+  report_html.cc
+  stone_command.cc
+  trace_command.cc)
 target_include_directories(facetlab_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(facetlab_cli PUBLIC facetlab_forward facetlab_vision facetlab_calib
-                                          facetlab_inverse CLI11::CLI11 ${OpenCV_LIBS})
+target_link_libraries(facetlab_cli PUBLIC facetlab_forward facetlab_rig facetlab_render
+                                          facetlab_vision facetlab_inverse CLI11::CLI11
+                                          ${OpenCV_LIBS})
 target_include_directories(facetlab_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(facetlab_cli PRIVATE FACETLAB_VERSION="${PROJECT_VERSION}")
 facetlab_project_target(facetlab_cli)

@@ -18,13 +18,13 @@
 #include <thread>
 #include <vector>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
 #include "forward/stone_file.h"
+#include "rig/rig_json.h"
 #include "tools/fit_options.h"
 #include "tools/manifest_csv.h"
 #include "tools/reconstruct_job.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {
@@ -104,7 +104,7 @@ std::vector<ReconstructJob> plan_jobs(const BatchArguments& a,
     job.report_title = "facetlab batch: sample " + sample.id + " (" + sample.photo + ")";
     jobs.push_back(std::move(job));
   }
-  for (const std::string& rig : rigs) calib::read_rig_file(rig);
+  for (const std::string& rig : rigs) rig::read_rig_file(rig);
   for (const std::string& stone : stones) forward::read_stone_file(stone);
   return jobs;
 }

@@ -4,7 +4,6 @@
 #include <exception>
 #include <iostream>
 
-#include "forward/error.h"
 #include "tools/batch_command.h"
 #include "tools/compare_command.h"
 #include "tools/detect_command.h"
@@ -12,6 +11,7 @@
 #include "tools/render_command.h"
 #include "tools/stone_command.h"
 #include "tools/trace_command.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 

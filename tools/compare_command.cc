@@ -5,12 +5,12 @@
 #include <memory>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/stone_file.h"
 #include "inverse/stone_comparison.h"
+#include "rig/rig_json.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::cli {
 namespace {
@@ -46,7 +46,7 @@ void run_compare(const CompareArguments& a) {
   const forward::StonePose fit_pose = fitted_pose(a.fitted, a.photo);
   const forward::StonePose reference_pose = a.reference_rig.empty()
                                                 ? forward::StonePose{}
-                                                : calib::read_rig_file(a.reference_rig).stone_pose;
+                                                : rig::read_rig_file(a.reference_rig).stone_pose;
   const inverse::StoneDifference d =
       inverse::compare_in_rig(fitted, fit_pose, reference, reference_pose);
   std::printf("%-14s %12s %14s\n", "facet", "normal (deg)", "distance (um)");

@@ -7,10 +7,10 @@
 #include <memory>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
+#include "rig/rig_json.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 #include "vision/detect_photo.h"
 #include "vision/overlay.h"
 
@@ -56,7 +56,7 @@ void check_arguments(const DetectArguments& a) {
 
 void run_detect(const DetectArguments& a) {
   check_arguments(a);
-  const calib::Rig rig = calib::read_rig_file(a.rig);
+  const rig::Rig rig = rig::read_rig_file(a.rig);
   vision::DetectPhotoRequest request;
   request.photo_bytes = read_text_file(a.photo);
   request.photo_name = a.photo;

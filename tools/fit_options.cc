@@ -4,7 +4,7 @@
 #include <map>
 #include <string>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 

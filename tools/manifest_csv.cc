@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <map>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "forward/atomic_file.h"
+#include "util/atomic_file.h"
 
 namespace facetlab::cli {
 namespace {

@@ -18,13 +18,13 @@ struct PolarPlotLayout {
   Eigen::Vector2d lower_center_px{818.0, 370.0};  // directions with z < 0
 };
 
-// Equidistant azimuthal projection of a unit direction (rig frame) as in seed Fig. 4.4: the
+// Equidistant azimuthal projection of a unit direction (rig frame) as in thesis Fig. 4.4: the
 // disc of its hemisphere (upper for z >= 0), radius proportional to the angle from that
 // hemisphere's pole (+z or -z; 90 deg at disc_radius_px), polar angle = azimuth atan2(y, x).
 // Both discs are seen from +z (from the laser): +x to the right, +y up.
 Eigen::Vector2d polar_plot_pixel(const PolarPlotLayout& layout, const Eigen::Vector3d& direction);
 
-// Seed ch. 4.4 / Fig. 4.4: the exit directions of `result` in two discs (upper and lower
+// Thesis ch. 4.4 / Fig. 4.4: the exit directions of `result` in two discs (upper and lower
 // hemisphere). Each exit beam is a filled spot whose area grows with its cross-section
 // area and whose darkness grows with log10(flux) over the 6 decades below the brightest;
 // rings every 15 deg, spokes every 45 deg, a flux legend and the energy balance in the

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
 #include "tools/fit_options.h"
 #include "tools/reconstruct_job.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {

@@ -4,14 +4,14 @@
 #include <cctype>
 #include <cmath>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/stone_file.h"
 #include "inverse/cut_model.h"
 #include "inverse/fit_json.h"
-#include "inverse/report_html.h"
+#include "rig/rig_json.h"
+#include "tools/report_html.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 #include "vision/detect_photo.h"
 
 namespace facetlab::cli {
@@ -33,7 +33,7 @@ std::string default_title(const ReconstructJob& job) {
 
 }  // namespace
 
-std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const calib::Rig& rig,
+std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const rig::Rig& rig,
                                                     const DetectionSettings& settings) {
   vision::DetectPhotoRequest request;
   request.photo_bytes = read_text_file(path);
@@ -95,7 +95,7 @@ ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   for (const PhotoInput& photo : job.photos) {
     inverse::PhotoObservation observation;
     observation.name = photo.path;
-    observation.rig = calib::read_rig_file(photo.rig);
+    observation.rig = rig::read_rig_file(photo.rig);
     observation.turn_deg = photo.turn_deg;
     observation.detected = has_json_extension(photo.path)
                                ? read_detections_file(photo.path)

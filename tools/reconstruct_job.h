@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
 #include "inverse/reconstruct.h"
+#include "rig/rig.h"
 
 namespace facetlab::cli {
 
@@ -40,10 +40,10 @@ struct ReconstructJobOutput {
 };
 
 // Detects the traces in a photo file (vision/detect_photo.h) as the fit takes them.
-std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const calib::Rig& rig,
+std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const rig::Rig& rig,
                                                     const DetectionSettings& settings);
 
-// Reads the detections JSON of `facetlab detect` (CONTRACT "Detections").
+// Reads the detections JSON of `facetlab detect` (docs/formats.md "Detections").
 std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path);
 
 ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job);

@@ -10,16 +10,16 @@
 #include <utility>
 #include <vector>
 
-#include "calib/board_renderer.h"
-#include "calib/photo_renderer.h"
-#include "calib/render_truth.h"
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/scene_json.h"
 #include "forward/stone_file.h"
 #include "forward/tracer.h"
+#include "render/board_renderer.h"
+#include "render/photo_renderer.h"
+#include "render/render_truth.h"
+#include "rig/rig_json.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::cli {
 namespace {
@@ -35,8 +35,8 @@ struct RenderArguments {
   std::uint64_t seed = 1;
   double girdle_diameter_mm = 0.0;
   double peak_fraction = 0.0;  // > 0: choose the exposure from the light
-  calib::RenderOptions render;
-  calib::SensorSettings sensor;
+  render::RenderOptions render;
+  render::SensorSettings sensor;
 };
 
 bool ends_with(const std::string& path, const std::string& tail) {
@@ -64,7 +64,7 @@ void check_arguments(const RenderArguments& a) {
   }
 }
 
-cv::Mat read_mask(const std::string& path, const calib::Camera& camera) {
+cv::Mat read_mask(const std::string& path, const rig::Camera& camera) {
   const std::string bytes = read_text_file(path);  // names a missing file
   const std::vector<unsigned char> buffer(bytes.begin(), bytes.end());
   cv::Mat mask = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE);
@@ -90,23 +90,23 @@ void run_render(const RenderArguments& arguments) {
   RenderArguments a = arguments;
   check_arguments(a);
   a.sensor.noise = a.noise == "on";
-  calib::validate_sensor(a.sensor);
-  const calib::Rig rig = calib::read_rig_file(a.rig_path);
+  render::validate_sensor(a.sensor);
+  const rig::Rig rig = rig::read_rig_file(a.rig_path);
   if (!a.mask_path.empty()) a.render.mask = read_mask(a.mask_path, rig.camera);
-  calib::validate_render_options(a.render, rig.camera);
+  render::validate_render_options(a.render, rig.camera);
   forward::AscOptions asc;
   if (a.girdle_diameter_mm > 0) asc.girdle_diameter_mm = a.girdle_diameter_mm;
   const forward::Stone stone = forward::read_stone_file(a.stone_path, asc);
   const forward::Scene scene =
-      a.scene_path.empty() ? calib::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
+      a.scene_path.empty() ? rig::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
   const forward::TraceResult result = forward::trace_scene(stone, scene);
-  calib::RenderedLight light = calib::render_light(rig, result, a.render);
+  render::RenderedLight light = render::render_light(rig, result, a.render);
   if (a.peak_fraction > 0) {
-    a.sensor.exposure_s = calib::exposure_for_peak(light, a.sensor, a.peak_fraction);
+    a.sensor.exposure_s = render::exposure_for_peak(light, a.sensor, a.peak_fraction);
   }
-  const calib::Photo photo = calib::photograph(std::move(light), a.render, a.sensor, a.seed);
+  const render::Photo photo = render::photograph(std::move(light), a.render, a.sensor, a.seed);
 
-  calib::RenderRecord record;
+  render::RenderRecord record;
   record.rig = &rig;
   record.scene = &scene;
   record.result = &result;
@@ -116,11 +116,11 @@ void run_render(const RenderArguments& arguments) {
   record.seed = a.seed;
   record.mask_path = a.mask_path;
   const std::string png = encode_png(photo.image, a.out_path);
-  const std::string truth = dump_json(calib::render_truth_to_json(record));
+  const std::string truth = dump_json(render::render_truth_to_json(record));
   write_file_atomically(a.out_path, png);
   write_file_atomically(a.truth_path, truth);
   const auto visible = std::count_if(photo.light.traces.begin(), photo.light.traces.end(),
-                                     [](const calib::RenderedTrace& t) { return t.visible; });
+                                     [](const render::RenderedTrace& t) { return t.visible; });
   std::cerr << "rendered " << result.exit_beams.size() << " exit beams, " << visible
             << " visible; wrote " << a.out_path << " and " << a.truth_path << "\n";
 }
@@ -133,8 +133,8 @@ struct BoardArguments {
   std::vector<double> pose;  // centre x y z (mm), tilt, turn (deg)
   std::string noise = "on";
   std::uint64_t seed = 1;
-  calib::BoardRenderOptions render;
-  calib::SensorSettings sensor;
+  render::BoardRenderOptions render;
+  render::SensorSettings sensor;
 };
 
 void run_render_board(const BoardArguments& arguments) {
@@ -152,18 +152,18 @@ void run_render_board(const BoardArguments& arguments) {
     throw InputError(located("--pose", "", "expected 5 numbers: X Y Z TILT_DEG TURN_DEG"));
   }
   a.sensor.noise = a.noise == "on";
-  calib::validate_sensor(a.sensor);
-  const calib::BoardSpec spec = calib::parse_board_spec(a.board);
-  const calib::Rig rig = calib::read_rig_file(a.rig_path);
-  const calib::BoardPlacement placement =
+  render::validate_sensor(a.sensor);
+  const render::BoardSpec spec = render::parse_board_spec(a.board);
+  const rig::Rig rig = rig::read_rig_file(a.rig_path);
+  const render::BoardPlacement placement =
       a.pose.empty()
-          ? calib::board_on_screen(rig, spec)
-          : calib::board_facing_camera(rig, spec, Eigen::Vector3d(a.pose[0], a.pose[1], a.pose[2]),
-                                       a.pose[3], a.pose[4]);
-  const calib::BoardImage image =
-      calib::render_board(rig.camera, spec, placement, a.render, a.sensor, a.seed);
-  nlohmann::json truth = calib::board_truth_to_json(rig.camera, spec, placement, image, a.seed);
-  truth["sensor"] = calib::sensor_to_json(a.sensor);
+          ? render::board_on_screen(rig, spec)
+          : render::board_facing_camera(rig, spec, Eigen::Vector3d(a.pose[0], a.pose[1], a.pose[2]),
+                                        a.pose[3], a.pose[4]);
+  const render::BoardImage image =
+      render::render_board(rig.camera, spec, placement, a.render, a.sensor, a.seed);
+  nlohmann::json truth = render::board_truth_to_json(rig.camera, spec, placement, image, a.seed);
+  truth["sensor"] = render::sensor_to_json(a.sensor);
   const std::string png = encode_png(image.image, a.out_path);
   write_file_atomically(a.out_path, png);
   write_file_atomically(a.truth_path, dump_json(truth));

@@ -6,15 +6,15 @@
 #include <map>
 #include <sstream>
 
-#include "forward/atomic_file.h"
 #include "forward/cuts.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/mesh_export.h"
 #include "forward/stone_file.h"
 #include "forward/stone_geometry.h"
 #include "forward/stone_summary.h"
 #include "forward/svg_drawing.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::cli {
 namespace {

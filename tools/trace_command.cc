@@ -8,14 +8,14 @@
 #include <sstream>
 #include <string>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/scene_json.h"
 #include "forward/stone_file.h"
 #include "forward/trace_json.h"
 #include "forward/tracer.h"
 #include "tools/polar_plot.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::cli {
 namespace {
@@ -68,7 +68,7 @@ std::string summary_text(const forward::TraceResult& result, size_t input_beams)
 
 void add_trace_command(CLI::App& app) {
   auto* trace =
-      app.add_subcommand("trace", "Trace a scene's laser beams through a stone (seed ch. 6-7)");
+      app.add_subcommand("trace", "Trace a scene's laser beams through a stone (thesis ch. 6-7)");
   auto stone_path = std::make_shared<std::string>();
   auto scene_path = std::make_shared<std::string>();
   auto out_path = std::make_shared<std::string>();
@@ -82,7 +82,7 @@ void add_trace_command(CLI::App& app) {
   trace->add_option("--tree", *tree_path,
                     "Also record and write the beam tree (facetlab.beamtree/1)");
   trace->add_option("--plot", *plot_path,
-                    "Polar plot of the exit directions (.png, seed Fig. 4.4)");
+                    "Polar plot of the exit directions (.png, thesis Fig. 4.4)");
   trace->add_option("--screen-plot", *screen_plot_path, "The traces on the scene's screen (.png)");
   trace->add_option("--girdle-diameter-mm", *girdle, "Real size for a GemCad design (default 10)");
   trace->callback([=] {

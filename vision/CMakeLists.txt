@@ -1,13 +1,13 @@
 # Trace and protrusion detection in screen photographs (OpenCV).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-file(GLOB facetlab_vision_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-if(facetlab_vision_sources)
-  add_library(facetlab_vision STATIC ${facetlab_vision_sources})
-  target_include_directories(facetlab_vision PUBLIC ${PROJECT_SOURCE_DIR})
-  target_include_directories(facetlab_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-  target_link_libraries(facetlab_vision PUBLIC facetlab_forward facetlab_calib ${OpenCV_LIBS})
-  facetlab_project_target(facetlab_vision)
-else()
-  add_library(facetlab_vision INTERFACE)
-  target_link_libraries(facetlab_vision INTERFACE facetlab_forward)
-endif()
+add_library(facetlab_vision STATIC
+  background.cc
+  detect_photo.cc
+  detections_json.cc
+  overlay.cc
+  protrusions.cc
+  trace_detector.cc)
+target_include_directories(facetlab_vision PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(facetlab_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(facetlab_vision PUBLIC facetlab_rig facetlab_forward ${OpenCV_LIBS})
+facetlab_project_target(facetlab_vision)

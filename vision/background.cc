@@ -4,7 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::vision {
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 
 // Linearisation of a photograph and its background (screen glow, ambient light,
-// vignetting) and noise, the first steps of trace detection (seed ch. 4.4, 8.1: the traces
+// vignetting) and noise, the first steps of trace detection (thesis ch. 4.4, 8.1: the traces
 // sit on a screen that is never black).
 //
 // Images: pixel (u, v) is column u, row v; the centre of the top-left pixel is (0, 0).

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::vision {
 namespace {
@@ -60,10 +60,10 @@ cv::Mat decode_image(const std::string& bytes, const std::string& name) {
   return image;
 }
 
-std::optional<PixelCircle> hole_in_pixels(const calib::Rig& rig) {
+std::optional<PixelCircle> hole_in_pixels(const rig::Rig& rig) {
   const double radius_mm = rig.screen.hole_radius_mm;
   if (!(radius_mm > 0)) return std::nullopt;
-  const auto centre = calib::screen_hole_center_in_rig(rig.screen);
+  const auto centre = rig::screen_hole_center_in_rig(rig.screen);
   if (!centre) return std::nullopt;
   // The surface normal at the hole: the plane's, or the sphere's radial direction.
   const Eigen::Vector3d normal =
@@ -72,12 +72,12 @@ std::optional<PixelCircle> hole_in_pixels(const calib::Rig& rig) {
           : rig.screen.normal_in_rig.normalized();
   const Eigen::Vector3d e1 = normal.unitOrthogonal();
   const Eigen::Vector3d e2 = normal.cross(e1);
-  const auto centre_px = calib::pixel_from_screen_point(rig, *centre);
+  const auto centre_px = rig::pixel_from_screen_point(rig, *centre);
   if (!centre_px) return std::nullopt;
   double radius_px = 0;
   for (int k = 0; k < 36; ++k) {
     const double a = 2 * M_PI * k / 36;
-    const auto rim = calib::pixel_from_screen_point(
+    const auto rim = rig::pixel_from_screen_point(
         rig, Eigen::Vector3d(*centre + radius_mm * (std::cos(a) * e1 + std::sin(a) * e2)));
     if (!rim) return std::nullopt;
     radius_px = std::max(radius_px, (*rim - *centre_px).norm());
@@ -86,7 +86,7 @@ std::optional<PixelCircle> hole_in_pixels(const calib::Rig& rig) {
   return PixelCircle{centre_px->x(), centre_px->y(), radius_px + 1.0};
 }
 
-DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const calib::Rig& rig) {
+DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const rig::Rig& rig) {
   const cv::Mat image = decode_image(request.photo_bytes, request.photo_name);
   if (image.cols != rig.camera.width_px || image.rows != rig.camera.height_px) {
     throw InputError(located(request.photo_name, "",

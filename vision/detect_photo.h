@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
+#include "rig/rig.h"
 #include "vision/detections_json.h"
 #include "vision/protrusions.h"
 #include "vision/trace_detector.h"
@@ -40,8 +40,8 @@ cv::Mat decode_image(const std::string& bytes, const std::string& name);
 
 // The laser hole as a circle in pixels: the rim of the screen's hole projected through the
 // camera; nullopt when the rig has no hole or it does not project.
-std::optional<PixelCircle> hole_in_pixels(const calib::Rig& rig);
+std::optional<PixelCircle> hole_in_pixels(const rig::Rig& rig);
 
-DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const calib::Rig& rig);
+DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const rig::Rig& rig);
 
 }  // namespace facetlab::vision

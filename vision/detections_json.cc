@@ -22,7 +22,7 @@ nlohmann::json vector_json(const Eigen::Vector3d& v) {
 }
 
 nlohmann::json trace_json(const Trace& t, const std::vector<Protrusion>& protrusions,
-                          const calib::Rig& rig) {
+                          const rig::Rig& rig) {
   nlohmann::json out;
   out["id"] = t.id;
   out["pixel"] = {t.u, t.v};
@@ -33,9 +33,9 @@ nlohmann::json trace_json(const Trace& t, const std::vector<Protrusion>& protrus
   out["saturated"] = t.saturated;
   out["saturated_px"] = t.saturated_px;
   const Eigen::Vector2d pixel(t.u, t.v);
-  const auto screen = calib::screen_point_from_pixel(rig, pixel);
+  const auto screen = rig::screen_point_from_pixel(rig, pixel);
   out["screen"] = screen ? vector_json(*screen) : nlohmann::json(nullptr);
-  const auto direction = calib::direction_from_pixel(rig, pixel);
+  const auto direction = rig::direction_from_pixel(rig, pixel);
   out["direction"] =
       direction && direction->allFinite() ? vector_json(*direction) : nlohmann::json(nullptr);
   nlohmann::json list = nlohmann::json::array();
@@ -58,7 +58,7 @@ nlohmann::json trace_json(const Trace& t, const std::vector<Protrusion>& protrus
 
 nlohmann::json detections_to_json(const DetectionResult& result,
                                   const std::vector<std::vector<Protrusion>>& protrusions,
-                                  const calib::Rig& rig) {
+                                  const rig::Rig& rig) {
   nlohmann::json traces = nlohmann::json::array();
   for (std::size_t i = 0; i < result.traces.size(); ++i) {
     traces.push_back(trace_json(result.traces[i],

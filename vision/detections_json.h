@@ -1,6 +1,6 @@
 #pragma once
 
-// The detections file (CONTRACT "Detections"): per trace {pixel, sigma_px, flux, saturated,
+// The detections file (docs/formats.md "Detections"): per trace {pixel, sigma_px, flux, saturated,
 // screen, direction, protrusions: [{angle_deg, strength}]} plus id, area_px, moments,
 // peak_snr and how the centre was found. screen and direction come from the rig's maps
 // and are null where a map fails (a pixel whose ray misses the screen).
@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "calib/rig.h"
+#include "rig/rig.h"
 #include "vision/protrusions.h"
 
 namespace facetlab::vision {
@@ -17,6 +17,6 @@ inline constexpr const char* kDetectionsFormat = "facetlab.detections/1";
 
 nlohmann::json detections_to_json(const DetectionResult& result,
                                   const std::vector<std::vector<Protrusion>>& protrusions,
-                                  const calib::Rig& rig);
+                                  const rig::Rig& rig);
 
 }  // namespace facetlab::vision

@@ -1,7 +1,7 @@
 #pragma once
 
-// The protrusions of seed ch. 8: faint streaks leaving a trace, the visible parts of the
-// edge-ray traces (seed Fig. 8.1, 8.11). Their directions in the image are features for
+// The protrusions of thesis ch. 8: faint streaks leaving a trace, the visible parts of the
+// edge-ray traces (thesis Fig. 8.1, 8.11). Their directions in the image are features for
 // matching detections to simulated beams (seed 8.4: "lines tangent to the observed
 // protrusions").
 //

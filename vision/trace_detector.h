@@ -1,6 +1,6 @@
 #pragma once
 
-// Finds the beam traces in a screen photograph (seed ch. 4.4, Fig. 4.4, 8.1): bright,
+// Finds the beam traces in a screen photograph (thesis ch. 4.4, Fig. 4.4, 8.1): bright,
 // often saturated spots of any shape over a dynamic range of 10^4 and more, some touching.
 //
 // Pipeline: background and noise (background.h) -> SNR of the background-subtracted image
@@ -64,7 +64,7 @@ struct Trace {
   int id = 0;
   double u = 0, v = 0;  // centre, pixels
   double sigma_u_px = 0, sigma_v_px = 0;
-  double sigma_px = 0;  // RMS of the two, the CONTRACT's sigma_px
+  double sigma_px = 0;  // RMS of the two, the detections file's sigma_px
   double flux = 0;      // linear DN, background subtracted
   double flux_sigma = 0;
   bool saturated = false;

@@ -7,7 +7,7 @@ namespace facetlab::forward {
 CutInfo flat_square_cut_info() {
   CutInfo info;
   info.type = "flat_square";
-  info.description = "square plate (seed ch. 9.4.2): table, base and 4 sides";
+  info.description = "square plate (thesis ch. 9.4.2): table, base and 4 sides";
   info.parameters = {
       {"side_mm", 5.0, "mm", "side of the square", high_closed_range(0.0, 1000.0)},
       {"thickness_mm", 1.0, "mm", "distance between table and base",
@@ -20,7 +20,7 @@ CutInfo flat_circle_cut_info() {
   CutInfo info;
   info.type = "flat_circle";
   info.description =
-      "disc (seed ch. 9.4.2) approximated by a regular n-gon prism inscribed in the circle: "
+      "disc (thesis ch. 9.4.2) approximated by a regular n-gon prism inscribed in the circle: "
       "table, base and n sides";
   info.parameters = {
       {"diameter_mm", 5.0, "mm", "diameter of the circle through the n-gon's corners",

@@ -11,7 +11,7 @@
 
 namespace facetlab::forward {
 
-// The two flat reference shapes of seed ch. 9.4.2 (Table 9.1): plates lying in the girdle
+// The two flat reference shapes of thesis ch. 9.4.2 (Table 9.1): plates lying in the girdle
 // plane, centred so that z = 0 is their middle plane; the top facet is "table" (+z), the
 // bottom one "base" (-z), the vertical sides "side_1".."side_n".
 

@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "util/vec.h"
+
 namespace facetlab::forward {
 
 // A facet plane of a parametric cut: the solid is normal . x <= distance_mm (stone frame).
@@ -19,9 +21,6 @@ struct Plane {
 namespace cut_detail {
 
 inline constexpr double kPi = 3.14159265358979323846;
-
-template <typename T>
-using Vec3 = Eigen::Matrix<T, 3, 1>;
 
 template <typename T>
 Vec3<T> point_at(double azimuth_rad, const T& radius_mm, const T& z_mm) {

@@ -8,7 +8,7 @@ CutInfo prism_cut_info() {
   CutInfo info;
   info.type = "prism";
   info.description =
-      "right-angle prism (seed ch. 7.4): right isosceles triangle cross-section, hypotenuse "
+      "right-angle prism (thesis ch. 7.4): right isosceles triangle cross-section, hypotenuse "
       "up, extruded along y";
   info.parameters = {
       {"leg_mm", 10.0, "mm", "length of each leg of the right-angled triangle",

@@ -11,7 +11,7 @@
 
 namespace facetlab::forward {
 
-// The right-angle prism of seed ch. 7.4: the cross-section is a right isosceles triangle
+// The right-angle prism of thesis ch. 7.4: the cross-section is a right isosceles triangle
 // with legs of length leg_mm, extruded along y by length_mm. Posed as a retro-reflector
 // for a laser travelling along -z: the hypotenuse faces +z, the two legs face down at 45 deg
 // (a beam entering the hypotenuse upright meets leg_a and leg_b at 45 deg, as in the seed's
@@ -36,13 +36,13 @@ std::vector<Plane<T>> prism_planes(const PrismParameters<T>& p) {
   const T half_depth_mm = p.leg_mm * (0.5 * inv_sqrt2);
   std::vector<Plane<T>> planes(5);
   planes[0] = cut_detail::horizontal_plane(half_depth_mm, true);
-  planes[1].normal = cut_detail::Vec3<T>(T(-inv_sqrt2), T(0.0), T(-inv_sqrt2));
+  planes[1].normal = Vec3<T>(T(-inv_sqrt2), T(0.0), T(-inv_sqrt2));
   planes[1].distance_mm = p.leg_mm * 0.25;
-  planes[2].normal = cut_detail::Vec3<T>(T(inv_sqrt2), T(0.0), T(-inv_sqrt2));
+  planes[2].normal = Vec3<T>(T(inv_sqrt2), T(0.0), T(-inv_sqrt2));
   planes[2].distance_mm = p.leg_mm * 0.25;
-  planes[3].normal = cut_detail::Vec3<T>(T(0.0), T(-1.0), T(0.0));
+  planes[3].normal = Vec3<T>(T(0.0), T(-1.0), T(0.0));
   planes[3].distance_mm = p.length_mm * 0.5;
-  planes[4].normal = cut_detail::Vec3<T>(T(0.0), T(1.0), T(0.0));
+  planes[4].normal = Vec3<T>(T(0.0), T(1.0), T(0.0));
   planes[4].distance_mm = p.length_mm * 0.5;
   return planes;
 }

@@ -1,7 +1,7 @@
 #include "forward/cuts/round_brilliant.h"
 
 #include "forward/cuts/facet_labels.h"
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

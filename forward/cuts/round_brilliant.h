@@ -69,13 +69,13 @@ struct RoundBrilliantParameters {
 // The defining points of a brilliant (see above), index k = 0..7.
 template <typename T>
 struct RoundBrilliantPoints {
-  std::array<cut_detail::Vec3<T>, 8> table_corner;       // T_k
-  std::array<cut_detail::Vec3<T>, 8> star_tip;           // S_k
-  std::array<cut_detail::Vec3<T>, 8> upper_main_girdle;  // G_k at +g/2
-  std::array<cut_detail::Vec3<T>, 8> upper_half_girdle;  // H_k at +g/2
-  std::array<cut_detail::Vec3<T>, 8> lower_main_girdle;  // G_k at -g/2
-  std::array<cut_detail::Vec3<T>, 8> lower_half_girdle;  // H_k at -g/2
-  std::array<cut_detail::Vec3<T>, 8> lower_girdle_tip;   // L_k
+  std::array<Vec3<T>, 8> table_corner;       // T_k
+  std::array<Vec3<T>, 8> star_tip;           // S_k
+  std::array<Vec3<T>, 8> upper_main_girdle;  // G_k at +g/2
+  std::array<Vec3<T>, 8> upper_half_girdle;  // H_k at +g/2
+  std::array<Vec3<T>, 8> lower_main_girdle;  // G_k at -g/2
+  std::array<Vec3<T>, 8> lower_half_girdle;  // H_k at -g/2
+  std::array<Vec3<T>, 8> lower_girdle_tip;   // L_k
   T table_z_mm;
   T girdle_top_z_mm;   // g/2: where the crown starts (the pavilion starts at -g/2)
   T culet_point_z_mm;  // where the pavilion mains meet

@@ -8,7 +8,7 @@ CutInfo square_cut_info() {
   CutInfo info;
   info.type = "square";
   info.description =
-      "square cut (seed ch. 9.4.2): square table, 4 crown and 4 pavilion facets meeting in a "
+      "square cut (thesis ch. 9.4.2): square table, 4 crown and 4 pavilion facets meeting in a "
       "point; optional 4 girdle facets and a culet";
   info.parameters = {
       {"side_mm", 5.0, "mm", "s: side of the square girdle outline",

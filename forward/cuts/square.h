@@ -11,7 +11,7 @@
 
 namespace facetlab::forward {
 
-// The square cut of seed ch. 9.4.2: a square table, 4 crown ("upper") facets and 4 pavilion
+// The square cut of thesis ch. 9.4.2: a square table, 4 crown ("upper") facets and 4 pavilion
 // ("lower") facets meeting in a point; optional 4 vertical girdle facets and a culet.
 //
 // Geometry (girdle plane z = 0, table up +z): the girdle outline is a square of side s whose

@@ -1,6 +1,6 @@
 #pragma once
 
-// Fresnel coefficients of a planar dielectric interface (seed eq. 5.8-5.16), partial and
+// Fresnel coefficients of a planar dielectric interface (thesis eq. 5.8-5.16), partial and
 // total reflection in one result, templated on the scalar type (double or ceres::Jet).
 //
 // Conventions (docs/optics.md): medium 1 holds the incident and reflected beams, medium 2

@@ -1,6 +1,6 @@
 #pragma once
 
-// Vector form of Snell's law (seed eq. 5.4-5.7), templated on the scalar type so that the
+// Vector form of Snell's law (thesis eq. 5.4-5.7), templated on the scalar type so that the
 // same code runs with double in the tracer and with ceres::Jet in the fit. Conventions are
 // in docs/optics.md: directions are unit propagation vectors, a facet's normal is its
 // outward unit normal (pointing out of the stone), and both functions accept a direction
@@ -9,12 +9,11 @@
 #include <cmath>
 
 #include <Eigen/Core>
+
 #include <Eigen/Geometry>  // cross()
+#include "util/vec.h"
 
 namespace facetlab::forward {
-
-template <typename T>
-using Vec3 = Eigen::Matrix<T, 3, 1>;
 
 // Arguments at or below this are treated as exactly zero by guarded_sqrt.
 inline constexpr double kGuardedSqrtFloor = 1e-300;

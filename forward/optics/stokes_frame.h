@@ -1,6 +1,6 @@
 #pragma once
 
-// Stokes reference frames and the one-call interface event (seed eq. 5.28-5.30), templated
+// Stokes reference frames and the one-call interface event (thesis eq. 5.28-5.30), templated
 // on the scalar type (double or ceres::Jet).
 //
 // A polarised beam carries its frame: the unit propagation direction k and a unit s-axis

@@ -1,5 +1,5 @@
 // Tests of forward/absorption.h: the flux factor of an elementary beam in an absorbing
-// stone (seed ch. 7.3, eq. 7.11-7.33) and the worked example of ch. 7.4.2 (eq. 7.44-7.45).
+// stone (thesis ch. 7.3, eq. 7.11-7.33) and the worked example of ch. 7.4.2 (eq. 7.44-7.45).
 // Independent references: a brute-force Gauss quadrature written here, the seed's own edge
 // sum eq. 7.30 in its regular case, closed forms derived in the comments.
 
@@ -10,8 +10,8 @@
 #include <gtest/gtest.h>
 
 #include "forward/absorption.h"
-#include "forward/error.h"
 #include "forward/optics/mueller.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {
@@ -89,7 +89,7 @@ double brute_force_transmission(const Polygon& polygon, double a, double b, doub
   });
 }
 
-// Seed eq. 7.30 literally (regular case: beta != 0, b != 0, no edge along an isophote),
+// Thesis eq. 7.30 literally (regular case: beta != 0, b != 0, no edge along an isophote),
 // for a counter-clockwise polygon.
 double eq_7_30(const Polygon& polygon, double a, double b, double c, double beta) {
   double sum = 0.0;

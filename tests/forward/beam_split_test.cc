@@ -11,7 +11,7 @@
 #include <set>
 #include <sstream>
 
-#include "forward/error.h"
+#include "util/error.h"
 // Reference for areas: CGAL, exactly (tests/forward/exact_polygons.h).
 #include "tests/forward/exact_polygons.h"
 

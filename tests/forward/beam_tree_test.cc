@@ -28,7 +28,7 @@ TraceResult traced_chaton_tree(double beta_per_mm) {
   return trace_scene(chaton, scene, options);
 }
 
-// The layer invariants of the beam graph, seed eq. 6.3-6.7.
+// The layer invariants of the beam graph, thesis eq. 6.3-6.7.
 TEST(BeamTree, LayerInvariants) {
   const TraceResult r = traced_chaton_tree(0.0);
   ASSERT_TRUE(r.tree.has_value());

@@ -9,8 +9,8 @@
 #include <random>
 #include <set>
 
-#include "forward/error.h"
 #include "forward/stone_geometry.h"
+#include "util/error.h"
 
 #if __has_include(<ceres/jet.h>)
 #include <ceres/jet.h>
@@ -295,7 +295,7 @@ TEST(CutsVolume, PrismIsHalfACuboid) {
   EXPECT_NEAR(hi.z(), leg / (2 * std::sqrt(2.0)), 1e-12);
   EXPECT_NEAR(lo.z(), -leg / (2 * std::sqrt(2.0)), 1e-12);
   EXPECT_NEAR(hi.y(), length / 2, 1e-12);
-  // The legs meet at a right angle, each at 45 deg to the hypotenuse (seed ch. 7.4).
+  // The legs meet at a right angle, each at 45 deg to the hypotenuse (thesis ch. 7.4).
   const Eigen::Vector3d a = facet_named(stone, "leg_a").normal_in_stone;
   const Eigen::Vector3d b = facet_named(stone, "leg_b").normal_in_stone;
   EXPECT_NEAR(a.dot(b), 0.0, 1e-15);
@@ -396,7 +396,7 @@ TEST(CutsVolume, SquareMatchesFrustumPlusPyramid) {
   }
 }
 
-// The square of seed ch. 9.4.2: opposite upper facets, and opposite lower facets, meet at
+// The square of thesis ch. 9.4.2: opposite upper facets, and opposite lower facets, meet at
 // 96 deg (the apex angle of the cross-section), the table side is 0.46 of the stone side.
 TEST(CutsVolume, SquareDefaultsAreTheSeedSquare) {
   const Stone stone = cut("square");

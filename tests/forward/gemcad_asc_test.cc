@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "forward/error.h"
 #include "forward/stone_geometry.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {
@@ -31,7 +31,7 @@ std::string read_bytes(const std::string& path) {
 
 std::string trichecker_bytes() {
   const std::string bytes =
-      read_bytes(std::string(FACETLAB_SHARED_DIR) + "/data/asc/trichecker12.asc");
+      read_bytes(std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc");
   EXPECT_FALSE(bytes.empty()) << "trichecker12.asc not found";
   return bytes;
 }

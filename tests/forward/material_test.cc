@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

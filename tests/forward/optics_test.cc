@@ -526,7 +526,7 @@ TEST(OpticsStokesFrame, DefaultSAxisIsAUnitPerpendicular) {
 
 // ---------------------------------------------------------------- worked example, ch. 7.4
 
-// The beam of seed Fig. 7.3 in a glass prism (n = 1.5), all in the xz-plane so every plane
+// The beam of thesis Fig. 7.3 in a glass prism (n = 1.5), all in the xz-plane so every plane
 // of incidence is the same and omega is 0 or 180 degrees: entry at normal incidence
 // through a facet facing +z, two total reflections at 45 degrees (a roof: -z -> -x -> +z),
 // exit at theta_i = atan(1/4) through a facet tilted by that angle.

@@ -9,8 +9,8 @@
 #include <fstream>
 #include <limits>
 
-#include "forward/error.h"
-#include "forward/json_access.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
 namespace facetlab::forward {
 namespace {
@@ -385,7 +385,7 @@ TEST(SceneJson, ShippedScenesRead) {
 
   const Scene prism = read_scene_file(dir + "prism_example.json");
   ASSERT_EQ(prism.beams.size(), 1u);
-  // Seed ch. 7.4: a right-angled triangle with legs sqrt(2) mm, P_S = 1 mm^2.
+  // Thesis ch. 7.4: a right-angled triangle with legs sqrt(2) mm, P_S = 1 mm^2.
   EXPECT_NEAR(polygon_area(prism.beams[0].polygon_in_rig), 1.0, 1e-12);
   EXPECT_EQ(prism.beams[0].stokes_w_per_mm2, Eigen::Vector4d(1, 0, 0, 1));
   EXPECT_EQ(prism.beams[0].direction_in_rig,

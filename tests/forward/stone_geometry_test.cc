@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "forward/cuts.h"
-#include "forward/error.h"
 #include "forward/material.h"
 #include "tests/forward/test_stones.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <random>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
 #include "forward/stone_file.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

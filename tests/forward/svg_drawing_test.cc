@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "forward/error.h"
 #include "forward/stone_geometry.h"
 #include "tests/forward/test_stones.h"
+#include "util/error.h"
 
 namespace facetlab::forward {
 namespace {

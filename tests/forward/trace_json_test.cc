@@ -4,8 +4,8 @@
 
 #include <stdexcept>
 
-#include "forward/json_access.h"
 #include "forward/scene_json.h"
+#include "util/json_access.h"
 
 namespace facetlab::forward {
 namespace {

@@ -140,7 +140,7 @@ void trace_ray(const Stone& stone, const Eigen::Vector3d& origin, const Eigen::V
   }
 }
 
-// The independent brute-force check of issue 3: rays sampled over the beam, each traced
+// The independent brute-force check of the tracer: rays sampled over the beam, each traced
 // alone; grouped by facet path they must give the beam tracer's directions exactly and its
 // per-path fluxes within the sampling error.
 TEST(Tracer, AgreesWithBruteForceRays) {

@@ -2,16 +2,18 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "FACETLAB_BUILD_FUZZERS needs clang (CMAKE_CXX_COMPILER=clang++)")
 endif()
-file(GLOB fuzzers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzzer.cc)
-foreach(source ${fuzzers})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE facetlab_forward facetlab_calib)
+set(facetlab_fuzzers
+  gemcad_asc_fuzzer
+  manifest_csv_fuzzer
+  rig_json_fuzzer
+  scene_json_fuzzer
+  stone_json_fuzzer)
+foreach(name ${facetlab_fuzzers})
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE facetlab_rig facetlab_forward)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   facetlab_project_target(${name})
 endforeach()
 # The manifest reader lives with the CLI but needs only forward/.
-if(TARGET manifest_csv_fuzzer)
-  target_sources(manifest_csv_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/tools/manifest_csv.cc)
-endif()
+target_sources(manifest_csv_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/tools/manifest_csv.cc)

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "forward/error.h"
 #include "tools/manifest_csv.h"
+#include "util/error.h"
 
 namespace {
 

@@ -4,13 +4,13 @@
 #include <cstdint>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/error.h"
+#include "rig/rig_json.h"
+#include "util/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    facetlab::calib::parse_rig_json(text, "fuzz.json");
+    facetlab::rig::parse_rig_json(text, "fuzz.json");
   } catch (const facetlab::InputError&) {
   }
   return 0;

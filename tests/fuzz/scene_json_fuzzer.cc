@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
-#include "forward/error.h"
 #include "forward/scene_json.h"
+#include "util/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -5,9 +5,9 @@
 #include <cstdint>
 #include <string>
 
-#include "forward/error.h"
 #include "forward/stone_geometry.h"
 #include "forward/stone_json.h"
+#include "util/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -5,12 +5,12 @@
 
 #include <Eigen/Geometry>
 
-#include "calib/photo_renderer.h"
 #include "forward/tracer.h"
 #include "inverse/fit_parameters.h"
 #include "inverse/fit_problem.h"
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
+#include "render/photo_renderer.h"
 #include "tests/inverse/fit_fixtures.h"
 
 namespace facetlab::inverse {
@@ -21,8 +21,8 @@ using testing::lab_rig;
 using testing::tilted_pose;
 
 forward::TraceResult trace_on_rig(const forward::Stone& stone, const forward::StonePose& pose,
-                                  const calib::Rig& rig, const forward::TraceLimits& limits) {
-  forward::Scene scene = calib::scene_for_rig(rig);
+                                  const rig::Rig& rig, const forward::TraceLimits& limits) {
+  forward::Scene scene = rig::scene_for_rig(rig);
   scene.stone_pose = pose;
   scene.limits = limits;
   return forward::trace_scene(stone, scene);
@@ -39,7 +39,7 @@ PredictionOptions test_prediction_options() {
 // forward/tracer.cc) and beam_path.h (one ray, reversed then forward) are independent
 // implementations of the same reflections and refractions.
 TEST(BeamPath, CentralRayLeavesThroughTheExitCentroid) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone stone = chaton_8mm();
   const forward::StonePose pose = tilted_pose(rig, 0.4, 30.0, Eigen::Vector3d(0.03, -0.02, 0.01));
   const PredictionOptions options = test_prediction_options();
@@ -68,22 +68,22 @@ TEST(BeamPath, CentralRayLeavesThroughTheExitCentroid) {
 }
 
 // The predicted pixel is the trace's energy centroid in the image; the renderer
-// (calib::render_light, cells of <= 1 px, bilinear splats) computes the same quantity its
+// (render::render_light, cells of <= 1 px, bilinear splats) computes the same quantity its
 // own way. They agree to the discretisation of both, far below a detector's precision.
 TEST(BeamPathReleaseOnly, PredictedPixelIsTheRenderedEnergyCentroid) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone stone = chaton_8mm();
   const PredictionOptions options = test_prediction_options();
   const std::vector<PredictedBeam> beams = predict_traces(stone, rig.stone_pose, rig, options);
   const forward::TraceResult result = trace_on_rig(stone, rig.stone_pose, rig, options.limits);
-  calib::RenderOptions render;
+  render::RenderOptions render;
   render.blur_sigma_px = 0.5;
   render.max_cell_px = 0.5;
-  const calib::RenderedLight light = calib::render_light(rig, result, render);
+  const render::RenderedLight light = render::render_light(rig, result, render);
   double worst_px = 0;
   int compared = 0;
   for (const PredictedBeam& beam : beams) {
-    const calib::RenderedTrace& trace = light.traces[beam.exit_beam];
+    const render::RenderedTrace& trace = light.traces[beam.exit_beam];
     // Only traces wholly in the image and clear of the hole have an unclipped centroid.
     if (!trace.pixel || trace.outside_w > 0 || trace.hole_w > 0) continue;
     worst_px = std::max(worst_px, (*trace.pixel - beam.pixel).norm());
@@ -95,7 +95,7 @@ TEST(BeamPathReleaseOnly, PredictedPixelIsTheRenderedEnergyCentroid) {
 
 // The CAD chaton on the lab rig, its predicted beams and the fit parameters that made them.
 struct PredictedChaton {
-  calib::Rig rig = lab_rig();
+  rig::Rig rig = lab_rig();
   forward::Stone stone = chaton_8mm();
   std::vector<PredictedBeam> beams =
       predict_traces(stone, rig.stone_pose, rig, test_prediction_options());
@@ -188,7 +188,7 @@ TEST(TracePositionCost, EveryPathEvenOneThatMeetsAFacetTwiceLandsOnItsPrediction
 // where the fit starts, its derivative is the closed form d(R v)/d(aa) = -[v]x (R v = v +
 // aa x v to first order).
 TEST(BeamPath, RigFromStoneRotationIsTheSeatAfterTheBaseAndDifferentiatesThroughZero) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   for (double turn_deg : {0.0, 22.5, 200.0}) {
     const Eigen::Matrix3d base = seat_base_rotation(rig, turn_deg);
     for (const Eigen::Vector3d& aa :

@@ -10,7 +10,7 @@
 #include <numeric>
 #include <random>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -281,7 +281,7 @@ Score score(const Layout& layout, const MatchResult& result) {
 // ---- (b) the realistic layout ----
 
 TEST(MatchTraces, RealisticLayoutWith30PercentMissingAndSpurious) {
-  // Requirement of issue 6 (robust to 30 % missing and 30 % spurious): >= 99 % of the
+  // The matcher's requirement (robust to 30 % missing and 30 % spurious): >= 99 % of the
   // surviving true pairs found, <= 1 % of the returned matches wrong, on several seeds.
   int found = 0, wrong = 0, returned = 0, surviving = 0;
   for (std::uint32_t seed : {11u, 12u, 13u, 14u}) {

@@ -8,12 +8,12 @@
 #include <string>
 
 #include "forward/cuts.h"
-#include "forward/error.h"
 #include "forward/gemcad_asc.h"
 #include "inverse/cut_fit.h"
 #include "inverse/cut_trace_cost.h"
 #include "inverse/fit_problem.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -104,7 +104,7 @@ TEST(CutModel, RefusesStonesItCannotFit) {
 // free-facet cost's derivatives chained with d(plane)/d(crown angle), computed here by
 // central differences of the planes.
 TEST(CutModel, CostIsTheFacetCostOnTheCutsPlanes) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone stone = forward::make_cut("chaton", {{"girdle_diameter_mm", 8.0}}, glass());
   const CutModel model = cut_model_of(stone, ReconstructOptions{});
   const forward::StonePose pose = rig.stone_pose;
@@ -169,7 +169,7 @@ TEST(CutModel, CostIsTheFacetCostOnTheCutsPlanes) {
 // angles (sigma < 0.001 deg against 1 deg) still are. Release only: 25 s under the
 // sanitizers, where ChatonCutParametersFromOnePhoto runs the same fit.
 TEST(CutModelFitReleaseOnly, HeldCutValuesStayAtTheCadWithTheirPriorSigma) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
   const forward::Stone truth = forward::make_cut(
       "chaton", {{"girdle_diameter_mm", 8.0}, {"crown_angle_deg", 40.2}, {"table_pct", 50.5}},
@@ -214,7 +214,7 @@ ReconstructResult fit_cut(const forward::Stone& cad, const forward::Stone& truth
 // CutModel.CostIsTheFacetCostOnTheCutsPlanes (a model's cost through Jets) and
 // CutModelFit.ChatonCutParametersFromOnePhoto (a model's solve).
 TEST(CutModelFitReleaseOnly, TiersOfAStoneWithoutCutParameters) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   forward::Stone cad = testing::chaton_8mm();
   cad.cut.reset();
   const forward::Stone truth = forward::make_cut(
@@ -257,14 +257,14 @@ int expect_cut_values_near(const ReconstructResult& fit,
   return values;
 }
 
-// Issue 6's chaton target with the cut model: a chaton cut true to its design but not to
-// the CAD's numbers (crown and pavilion angles off by 0.35 and 0.3 deg, table and girdle
-// diameter by 1.2 % and 30 um), tilted 0.4 deg and 45 um off-centre on its seat, 30 %
+// The chaton target (every facet within 0.02 deg) with the cut model: a chaton cut true to its
+// design but not to the CAD's numbers (crown and pavilion angles off by 0.35 and 0.3 deg, table and
+// girdle diameter by 1.2 % and 30 um), tilted 0.4 deg and 45 um off-centre on its seat, 30 %
 // missing and 30 % spurious traces. Every cut value comes back within 3.5 of its own sigma
 // (the girdle diameter too: sigma ~16 um against the 50 um prior) and every facet normal
 // within 0.02 deg, in the rig frame.
 TEST(CutModelFit, ChatonCutParametersFromOnePhoto) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
   const std::map<std::string, double> true_cut = testing::chaton_off_cad_cut();
   const forward::Stone truth = forward::make_cut("chaton", true_cut, cad.material);
@@ -281,7 +281,7 @@ TEST(CutModelFit, ChatonCutParametersFromOnePhoto) {
 // numbers: the first round's matches, wrong for a few facets with free facets
 // (docs/reconstruction.md), cannot bend six values away from the truth.
 TEST(CutModelFitReleaseOnly, BrilliantCutParametersFromOnePhoto) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
   const std::map<std::string, double> true_cut = testing::brilliant_off_cad_cut();
   const forward::Stone truth = forward::make_cut("round_brilliant", true_cut, cad.material);
@@ -298,7 +298,7 @@ TEST(CutModelFitReleaseOnly, BrilliantCutParametersFromOnePhoto) {
 // cut alone cannot express the facets' own errors; cut+facets fits the cut and then every
 // facet from there: the target, 0.05 deg on every facet, is met (docs/reconstruction.md).
 TEST(CutModelFitReleaseOnly, BrilliantOffItsCutAsAWholeAndFacetByFacet) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
   const forward::Stone design =
       forward::make_cut("round_brilliant", testing::brilliant_off_cad_cut(), cad.material);

@@ -22,7 +22,7 @@ namespace {
 
 using PathKey = std::pair<std::vector<int>, std::string>;
 
-PhotoObservation photo_on(const calib::Rig& rig) {
+PhotoObservation photo_on(const rig::Rig& rig) {
   PhotoObservation photo;
   photo.rig = rig;
   return photo;
@@ -41,7 +41,7 @@ PredictionOptions prediction_options() {
 // the slopes) must follow the redone prediction's energy centroids much better than the
 // model without slopes does.
 TEST(DistanceSlopes, PredictHowTheCentroidsMoveWithTheDistances) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
   const PhotoObservation photo = photo_on(rig);
   const FitParameters at = initial_parameters(cad, 1);
@@ -94,7 +94,7 @@ TEST(DistanceSlopes, PredictHowTheCentroidsMoveWithTheDistances) {
 // 40 draws estimate a standard deviation to ~11 %; beams whose flux the distances barely
 // move (under 1e-4 decade) are left out, as are paths some draw does not produce.
 TEST(DistanceFluxSigma, IsTheFluxSpreadOfRandomDistanceErrors) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone cad = testing::chaton_8mm();
   const FitParameters at = initial_parameters(cad, 1);
   std::vector<PredictedBeam> beams = predict_traces(cad, rig.stone_pose, rig, prediction_options());
@@ -147,7 +147,7 @@ TEST(TraceFluxCost, IsTheLogRatioMovedByTheDistanceSlopes) {
 // is right: the direct search finds it again from the detections alone (the truth's
 // traces), to the fine grid's step, and says how many beams it explains.
 TEST(FacetSearch, FindsAFacetThatNoTraceConstrains) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::brilliant_8mm();
   PhotoObservation photo = photo_on(rig);
   for (const PredictedBeam& b : predict_traces(truth, rig.stone_pose, rig, prediction_options())) {
@@ -185,7 +185,7 @@ TEST(FacetSearch, FindsAFacetThatNoTraceConstrains) {
 // Without the facet's traces among the detections there is nothing to find: no normal
 // gathers three beams within 1 px of the detections that remain.
 TEST(FacetSearch, FindsNothingWhereNothingIsToBeFound) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::brilliant_8mm();
   int facet = -1;
   for (std::size_t f = 0; f < truth.facets.size(); ++f)

@@ -137,7 +137,7 @@ FitParameters with_facet_turned(const forward::Stone& stone, int facet) {
 // detections are 5 times brighter than the beams that hold them: 0.7 decades, 2 flux sigmas,
 // count as 2 centroid sigmas (0.36 px^2 each at 0.3 px), and the two then sum to 1.04 px^2.
 TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::chaton_8mm();
   const PredictionOptions prediction;
   const std::vector<PredictedBeam> true_beams =
@@ -200,7 +200,7 @@ TEST(FacetSearch, TakesANormalWhoseBeamsLandOnAsManyDetectionsMuchCloser) {
 
 // The facet's beams of a stone predicted with `parameters`, each with its pixel and flux.
 std::vector<PredictedBeam> beams_of(const forward::Stone& stone, const FitParameters& parameters,
-                                    int facet, const calib::Rig& rig) {
+                                    int facet, const rig::Rig& rig) {
   std::vector<PredictedBeam> of_facet;
   for (const PredictedBeam& b : predict_traces(stone_from_parameters(stone, parameters),
                                                rig.stone_pose, rig, PredictionOptions{}))
@@ -227,7 +227,7 @@ DetectedTrace detection_of(const PredictedBeam& beam, double flux_factor, bool s
 // beams' own fluxes are uncertain by decades. The predicted fluxes are
 // those at the current normal, as in the fit; the photo's flux scale is 0.
 TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::chaton_8mm();
   const int facet = facet_named(truth, "crown_1");
   ASSERT_GE(facet, 0);
@@ -303,7 +303,7 @@ TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
 // Release only: under ASan it repeats what DetectionsHeldByAnySearchedFacetAreFree and
 // distance_slopes_test.cc's FacetSearch tests sanitize.
 TEST(FacetSearchReleaseOnly, TwoLockedFacetsAreSearchedAgainstEachOthersTraces) {
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::Stone truth = testing::brilliant_8mm();
   const int lg4 = facet_named(truth, "lower_girdle_4"),
             lg11 = facet_named(truth, "lower_girdle_11");

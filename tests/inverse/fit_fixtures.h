@@ -11,18 +11,18 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
-#include "calib/rig_json.h"
 #include "forward/cuts.h"
 #include "forward/material.h"
 #include "forward/stone.h"
 #include "inverse/prediction.h"
 #include "inverse/reconstruct.h"
+#include "rig/rig.h"
+#include "rig/rig_json.h"
 
 namespace facetlab::inverse::testing {
 
-inline calib::Rig lab_rig() {
-  return calib::read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
+inline rig::Rig lab_rig() {
+  return rig::read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
 }
 
 // An 8 mm lead-crystal chaton (17 facets): the laser (3 mm radius) lights the table and
@@ -74,7 +74,7 @@ inline forward::Stone perturbed(const forward::Stone& stone, double max_deg, dou
 
 // The rig's nominal pose tilted by tilt_deg about a horizontal axis at azimuth_deg and
 // shifted by offset_mm.
-inline forward::StonePose tilted_pose(const calib::Rig& rig, double tilt_deg, double azimuth_deg,
+inline forward::StonePose tilted_pose(const rig::Rig& rig, double tilt_deg, double azimuth_deg,
                                       const Eigen::Vector3d& offset_mm) {
   const double az = azimuth_deg * M_PI / 180.0;
   const Eigen::Vector3d axis(std::cos(az), std::sin(az), 0.0);
@@ -99,7 +99,7 @@ struct SyntheticPhoto {
 // detector would report) with Gaussian centroid noise, a fraction dropped and spurious ones
 // added at random places: the fit sees exactly the problem of a photo, without the image.
 inline SyntheticPhoto synthetic_photo(const forward::Stone& truth, const forward::StonePose& pose,
-                                      const calib::Rig& rig, double noise_px, double missing,
+                                      const rig::Rig& rig, double noise_px, double missing,
                                       double spurious, unsigned seed) {
   PredictionOptions options;
   options.limits = {8, 1e-5, 0.0, 200'000};
@@ -158,7 +158,7 @@ struct BrilliantCase {
 };
 
 inline BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   BrilliantCase c;
   c.cad = brilliant_8mm();
   c.truth = perturbed(c.cad, max_deg, 0.02, 10 + seed);

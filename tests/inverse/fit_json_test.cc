@@ -8,11 +8,11 @@
 #include <filesystem>
 #include <limits>
 
-#include "forward/atomic_file.h"
 #include "forward/cuts.h"
-#include "forward/json_access.h"
 #include "forward/stone_file.h"
 #include "forward/stone_json.h"
+#include "util/atomic_file.h"
+#include "util/json_access.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -125,7 +125,7 @@ TEST(FitJson, ContractKeysHaveTheirTypes) {
   ASSERT_TRUE(document.contains("fit"));
   const json& fit = document.at("fit");
   ASSERT_TRUE(fit.is_object());
-  // ../shared/CONTRACT.md: fit with rms_px, matched, parameters: [{name, value, sigma}].
+  // docs/formats.md: fit with rms_px, matched, parameters: [{name, value, sigma}].
   EXPECT_TRUE(fit.at("rms_px").is_number_float());
   EXPECT_TRUE(fit.at("matched").is_number_integer());
   ASSERT_TRUE(fit.at("parameters").is_array());

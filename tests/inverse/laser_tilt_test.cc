@@ -25,7 +25,7 @@ using testing::lab_rig;
 constexpr double kRadPerDeg = M_PI / 180.0;
 
 TEST(LaserTilt, AxesRunAcrossTheBeam) {
-  calib::Laser laser;  // along -z: the axes are rig x and y
+  rig::Laser laser;  // along -z: the axes are rig x and y
   std::array<Eigen::Vector3d, 2> axes = laser_tilt_axes(laser);
   EXPECT_LT((axes[0] - Eigen::Vector3d::UnitX()).norm(), 1e-15);
   EXPECT_LT((axes[1] - Eigen::Vector3d::UnitY()).norm(), 1e-15);
@@ -75,7 +75,7 @@ TEST(LaserTilt, RotationChangeHasItsDerivativeAtZero) {
 // the fit's model of the tilt (each beam's start on the nominal laser turned about the
 // pivot, then followed along its path) put every trace on the same pixel.
 TEST(LaserTilt, TheFitsTiltIsTheTracersTiltedLaser) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone stone = chaton_8mm();
   const std::array<double, 2> tilt = {0.3 * kRadPerDeg, -0.2 * kRadPerDeg};
   PredictionOptions options;
@@ -108,7 +108,7 @@ TEST(LaserTilt, TheFitsTiltIsTheTracersTiltedLaser) {
 // Ceres' derivative of a trace's pixel with respect to the tilt, at zero tilt and away from
 // it, against central differences of the pixel.
 TEST(LaserTilt, TracePixelDerivativeByTheTilt) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone stone = chaton_8mm();
   const std::vector<PredictedBeam> beams =
       predict_traces(stone, rig.stone_pose, rig, PredictionOptions{});
@@ -159,10 +159,10 @@ TEST(LaserTilt, TracePixelDerivativeByTheTilt) {
 
 // A photo taken with the laser 0.3 deg off the rig's direction: fitted as if the laser
 // were the rig's, the facets take up the tilt and land off the truth; with the laser's
-// direction among the fitted nuisances they land within issue 6's 0.02 deg, and the tilt
+// direction among the fitted nuisances they land within the chaton target's 0.02 deg, and the tilt
 // is found within its own sigma.
 TEST(LaserTiltReleaseOnly, ATiltedLaserIsFoundAndLeavesTheFacetsTrue) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = testing::perturbed(cad, 0.5, 0.02, 11);
   const forward::StonePose pose =

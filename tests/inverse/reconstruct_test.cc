@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "forward/error.h"
 #include "inverse/stone_comparison.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -25,13 +25,13 @@ bool normal_held(const ReconstructResult& fit, const std::string& facet) {
   return false;
 }
 
-// Issue 6's chaton target: facets off by up to 0.5 deg and 20 um, the stone tilted 0.5 deg
-// and 50 um off-centre on its seat, 30 % of the traces missing and 30 % spurious ones:
-// every facet normal recovered within 0.02 deg, in the rig frame (the frame the photo
+// The chaton target (every facet within 0.02 deg): facets off by up to 0.5 deg and 20 um, the stone
+// tilted 0.5 deg and 50 um off-centre on its seat, 30 % of the traces missing and 30 % spurious
+// ones: every facet normal recovered within 0.02 deg, in the rig frame (the frame the photo
 // measures; inverse/gauge.h). Release only: 40 s under the sanitizers, where
 // ReconstructCli.ChatonFromTheRenderedDemoPhoto runs the same fit from a photo.
 TEST(ReconstructReleaseOnly, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTraces) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 11);
   const forward::StonePose pose = tilted_pose(rig, 0.5, 70.0, Eigen::Vector3d(0.05, -0.03, 0.0));
@@ -89,7 +89,7 @@ TEST(ReconstructReleaseOnly, ChatonFacetsFromOnePhotoWithMissingAndSpuriousTrace
 // of the stone. With determined_ratio 0.2 the crown distances (sigma ~20 um against a 50 um
 // prior) count as not determined.
 TEST(ReconstructReleaseOnly, HeldParametersKeepTheirPriorSigma) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.3, 0.02, 13);
   const forward::StonePose pose = tilted_pose(rig, 0.3, 10.0, Eigen::Vector3d(0.02, 0.01, 0.0));
@@ -110,7 +110,7 @@ TEST(ReconstructReleaseOnly, HeldParametersKeepTheirPriorSigma) {
 // The same with the first passes tied by symmetry (one slope per tier of facets): the
 // coarse model hands over to the free facets and the target is still met.
 TEST(ReconstructReleaseOnly, ChatonWithTierTiedFirstPasses) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 12);
   const forward::StonePose pose = tilted_pose(rig, 0.4, 200.0, Eigen::Vector3d(-0.04, 0.02, 0.01));
@@ -125,7 +125,7 @@ TEST(ReconstructReleaseOnly, ChatonWithTierTiedFirstPasses) {
 // Two photos of the same stone, turned 22.5 deg on its seat between them, fitted jointly:
 // one set of facets, one seat pose per photo; both poses and all facets come back.
 TEST(ReconstructReleaseOnly, TwoPhotosOfATurnedStoneFittedJointly) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   const forward::Stone truth = perturbed(cad, 0.5, 0.02, 13);
   std::vector<PhotoObservation> photos;
@@ -164,7 +164,7 @@ TEST(ReconstructReleaseOnly, TwoPhotosOfATurnedStoneFittedJointly) {
 // beams) and while only the round's own beams took part in the matching (a shallow beam
 // whose detection was missing took a deep beam's).
 TEST(ReconstructReleaseOnly, BrilliantStartedAtTheTruthStaysThere) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
   const testing::SyntheticPhoto photo =
       testing::synthetic_photo(cad, rig.stone_pose, rig, 0.1, 0.3, 0.3, 1);
@@ -174,15 +174,15 @@ TEST(ReconstructReleaseOnly, BrilliantStartedAtTheTruthStaysThere) {
 }
 
 // A brilliant whose facets are off by up to 0.4 deg and 20 um, tilted 0.5 deg and 58 um
-// off-centre on its seat (BM_Brilliant_Synthetic's 0.4 deg, seed 2): issue 6's 0.05 deg on
-// every facet. The first round locks lower girdle facets 4 and 11 onto each other's traces
+// off-centre on its seat (BM_Brilliant_Synthetic's 0.4 deg, seed 2): the brilliant target's 0.05
+// deg on every facet. The first round locks lower girdle facets 4 and 11 onto each other's traces
 // (0.61 and 0.71 deg off, 7 and 8 matched of ~88 predicted beams); the search of the
 // locked facets against each other's detections frees them, and the search after the
 // distance round finds upper girdle facets 7 and 11 (0 of their beams landing before).
 // Before both: 0.71 deg. The basin (how often a larger perturbation still converges) is
 // measured by BM_Brilliant_* in bench/reconstruct_bench.cc (docs/reconstruction.md).
 TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = testing::brilliant_8mm();
   const forward::Stone truth = perturbed(cad, 0.4, 0.02, 12);
   const forward::StonePose pose = tilted_pose(rig, 0.5, 80.0, Eigen::Vector3d(0.05, -0.03, 0.0));
@@ -196,11 +196,11 @@ TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
     EXPECT_TRUE(normal_held(fit, d.name) || d.matched_traces > 0) << d.name;
 }
 
-// Issue 6's brilliant target from more photos than one (docs/reconstruction.md, "The round
-// brilliant"): three photos of the stone turned by 22.5 deg each, facets off by up to
-// 0.5 deg, put every facet within 0.05 deg and hold none. The hard seed: upper girdle
-// facet 9 is seen by three detected traces, and with one distance round the fit left them
-// 0.34-0.84 px off and the facet 0.053 deg; the second round (re-simulated, fresh distance
+// The brilliant target (every facet within 0.05 deg) from more photos than one
+// (docs/reconstruction.md, "The round brilliant"): three photos of the stone turned by 22.5 deg
+// each, facets off by up to 0.5 deg, put every facet within 0.05 deg and hold none. The hard seed:
+// upper girdle facet 9 is seen by three detected traces, and with one distance round the fit left
+// them 0.34-0.84 px off and the facet 0.053 deg; the second round (re-simulated, fresh distance
 // slopes) brings it to 0.009 deg.
 TEST(ReconstructReleaseOnly, BrilliantFromThreeTurnedPhotosEveryFacet) {
   const testing::BrilliantCase c = testing::brilliant_case(0.5, 1, 3);
@@ -250,7 +250,7 @@ TEST(ReconstructReleaseOnly, BrilliantFromThreePhotosConvergesToTheDetectorNoise
 }
 
 TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {
-  const calib::Rig rig = lab_rig();
+  const rig::Rig rig = lab_rig();
   const forward::Stone cad = chaton_8mm();
   EXPECT_THROW(reconstruct(cad, {}, {}), InputError);
   PhotoObservation empty;

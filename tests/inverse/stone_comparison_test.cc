@@ -12,7 +12,7 @@ namespace {
 // same stone in the rig: zero difference (the gauge of inverse/gauge.h).
 TEST(StoneComparison, AFrameChangeIsNoDifference) {
   const forward::Stone stone = testing::chaton_8mm();
-  const calib::Rig rig = testing::lab_rig();
+  const rig::Rig rig = testing::lab_rig();
   const forward::StonePose pose = testing::tilted_pose(rig, 0.7, 20.0, Eigen::Vector3d(0.1, 0, 0));
   GaugeAlignment gauge;
   gauge.rotation = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();

@@ -43,7 +43,7 @@ std::string read_bytes(const std::string& path) {
 // Detections of a chaton perturbed like a real cut (up to 0.5 deg, 20 um), turned by
 // turn_deg on its seat, with 0.1 px centroid noise, as `facetlab detect` writes them.
 std::string detections_json(unsigned seed, double turn_deg) {
-  const facetlab::calib::Rig rig = testing_fit::lab_rig();
+  const facetlab::rig::Rig rig = testing_fit::lab_rig();
   const facetlab::forward::Stone truth =
       testing_fit::perturbed(testing_fit::chaton_8mm(), 0.5, 0.02, seed);
   // As inverse/fit_parameters.cc seats a turned stone: the turn about the stone's axis
@@ -178,7 +178,7 @@ TEST_F(BatchReleaseOnly, SummaryRowsFollowTheManifestAndMatchTheFittedFiles) {
       Eigen::Matrix3d fitted_r;
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) fitted_r(r, c) = fitted["fit"]["poses"][0]["R"][r][c];
-      const facetlab::calib::Rig rig = testing_fit::lab_rig();
+      const facetlab::rig::Rig rig = testing_fit::lab_rig();
       const Eigen::Matrix3d turned =
           rig.stone_pose.rig_from_stone_rotation *
           Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();

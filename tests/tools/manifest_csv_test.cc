@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {

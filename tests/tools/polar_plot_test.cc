@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {
@@ -62,7 +62,7 @@ TraceResult result_with(const std::vector<ExitBeam>& beams) {
   return result;
 }
 
-// The projection written out again from its definition (seed Fig. 4.4: radius = angle from
+// The projection written out again from its definition (thesis Fig. 4.4: radius = angle from
 // the pole, angle = azimuth; 90 deg at the rim; +x right, +y up in image terms).
 Eigen::Vector2d expected_pixel(const PolarPlotLayout& layout, double from_pole_deg,
                                double azimuth_deg, bool upper) {

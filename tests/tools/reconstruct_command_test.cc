@@ -7,12 +7,12 @@
 #include <map>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/json_access.h"
 #include "forward/stone_file.h"
 #include "inverse/stone_comparison.h"
+#include "rig/rig_json.h"
 #include "tests/tools/run_cli.h"
+#include "util/atomic_file.h"
+#include "util/json_access.h"
 
 namespace facetlab {
 namespace {
@@ -37,11 +37,11 @@ forward::StonePose pose_from_fit(const nlohmann::json& fitted) {
   return pose;
 }
 
-// Issue 6's chaton target on a rendered photo with noise (testdata/demo/README.md): the
-// facets were off by up to 0.5 deg and 20 um and the stone tilted 0.4 deg and 40 um off
-// centre; every facet normal must come back within 0.02 deg (in the rig frame, the frame
-// the photo measures). Distances are reported with their sigmas; the traces' centroids
-// determine them to 8-22 um (docs/reconstruction.md).
+// The chaton target (every facet within 0.02 deg) on a rendered photo with noise
+// (testdata/demo/README.md): the facets were off by up to 0.5 deg and 20 um and the stone tilted
+// 0.4 deg and 40 um off centre; every facet normal must come back within 0.02 deg (in the rig
+// frame, the frame the photo measures). Distances are reported with their sigmas; the traces'
+// centroids determine them to 8-22 um (docs/reconstruction.md).
 TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   const std::string dir = temp_dir("reconstruct_demo");
   const test::CliRun run = test::facetlab(
@@ -56,7 +56,7 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   const forward::Stone stone = forward::read_stone_file(dir + "/fitted.json");
   const forward::Stone truth = forward::read_stone_file(kDemo + "chaton_8mm_truth.json");
   const forward::StonePose truth_pose =
-      calib::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose;
+      rig::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose;
   const inverse::StoneDifference d =
       inverse::compare_in_rig(stone, pose_from_fit(fitted), truth, truth_pose);
   EXPECT_EQ(d.facets.size(), 17u);
@@ -79,7 +79,7 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
 
 // The demo photo was rendered with the laser exactly where the rig puts it: with the laser's
 // direction fitted too, its tilt comes out zero within its own sigma (3.5 sigma: two
-// angles exceed it by chance with p < 0.1 %), and the facets still meet issue 6's target.
+// angles exceed it by chance with p < 0.1 %), and the facets still meet the chaton target.
 TEST(ReconstructCliReleaseOnly, LaserTiltOfTheDemoPhotoIsZeroWithinItsSigma) {
   const std::string dir = temp_dir("reconstruct_laser");
   const test::CliRun run = test::facetlab(
@@ -102,7 +102,7 @@ TEST(ReconstructCliReleaseOnly, LaserTiltOfTheDemoPhotoIsZeroWithinItsSigma) {
   const inverse::StoneDifference d =
       inverse::compare_in_rig(forward::read_stone_file(dir + "/fitted.json"), pose_from_fit(fitted),
                               forward::read_stone_file(kDemo + "chaton_8mm_truth.json"),
-                              calib::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose);
+                              rig::read_rig_file(kDemo + "lab_plane_truth_pose.json").stone_pose);
   EXPECT_LT(d.worst_normal_deg, 0.02);
 }
 
@@ -164,7 +164,7 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
 // numbers is made, photographed (rendered with noise, tilted and off-centre on its seat as
 // in the demo) and fitted with --model cut from the demo's CAD. The fitted stone file
 // carries the fitted cut parameters, each within 3.5 of its own sigma of the truth, and
-// every facet lands within issue 6's 0.02 deg.
+// every facet lands within the chaton target's 0.02 deg.
 TEST(ReconstructCliReleaseOnly, CutModelFromARenderedPhotoOfATrueCut) {
   const std::string dir = temp_dir("reconstruct_cut");
   const std::map<std::string, double> truth_cut = {{"girdle_diameter_mm", 8.0},
@@ -200,7 +200,7 @@ TEST(ReconstructCliReleaseOnly, CutModelFromARenderedPhotoOfATrueCut) {
   EXPECT_EQ(values, 4);
   const inverse::StoneDifference d = inverse::compare_in_rig(
       forward::read_stone_file(dir + "/fitted.json"), pose_from_fit(fitted),
-      forward::read_stone_file(dir + "/truth.json"), calib::read_rig_file(truth_rig).stone_pose);
+      forward::read_stone_file(dir + "/truth.json"), rig::read_rig_file(truth_rig).stone_pose);
   EXPECT_LT(d.worst_normal_deg, 0.02);
 }
 

@@ -14,9 +14,9 @@
 #include <sstream>
 #include <string>
 
-#include "calib/rig.h"
-#include "calib/rig_json.h"
 #include "forward/scene_json.h"
+#include "rig/rig.h"
+#include "rig/rig_json.h"
 
 namespace {
 
@@ -39,7 +39,7 @@ const std::string kSphereRig = std::string(FACETLAB_SOURCE_DIR) + "/testdata/rig
 // command tests stay quick, under the sanitizers too.
 constexpr int kShrink = 4;
 void write_small_rig(const std::string& from, const std::string& to) {
-  facetlab::calib::Rig rig = facetlab::calib::read_rig_file(from);
+  facetlab::rig::Rig rig = facetlab::rig::read_rig_file(from);
   auto& camera = rig.camera;
   camera.width_px /= kShrink;
   camera.height_px /= kShrink;
@@ -48,7 +48,7 @@ void write_small_rig(const std::string& from, const std::string& to) {
   camera.k_matrix(1, 1) /= kShrink;
   camera.k_matrix(0, 2) = (camera.k_matrix(0, 2) + 0.5) / kShrink - 0.5;
   camera.k_matrix(1, 2) = (camera.k_matrix(1, 2) + 0.5) / kShrink - 0.5;
-  facetlab::calib::write_rig_file(to, rig);
+  facetlab::rig::write_rig_file(to, rig);
 }
 
 class RenderCli : public ::testing::Test {
@@ -80,7 +80,7 @@ class RenderCli : public ::testing::Test {
 };
 
 // Whole renders through the CLI cost minutes each under ASan; the renderer they drive is
-// sanitized in-process by tests/calib, so these run in the Release pass only (scripts/test).
+// sanitized in-process by tests/render, so these run in the Release pass only (scripts/test).
 class RenderCliReleaseOnly : public RenderCli {};
 
 TEST_F(RenderCli, HelpListsEveryOptionWithItsUnit) {
@@ -142,7 +142,7 @@ TEST_F(RenderCli, BadInputExitsTwoWithOneLineAndWritesNothing) {
 }
 
 // Release only: 96 s under the sanitizers (two full renders); the renderer is sanitized by
-// calib's PhotoRendererTest, the command's input handling by the tests around this one.
+// render's PhotoRenderer tests, the command's input handling by the tests around this one.
 TEST_F(RenderCliReleaseOnly, WritesEightAndSixteenBitPngsAndTheTruth) {
   for (int bits : {8, 16}) {
     const std::string name = "photo" + std::to_string(bits);
@@ -221,8 +221,8 @@ TEST_F(RenderCliReleaseOnly, SameSeedSameBytesOtherSeedOtherBytes) {
 TEST_F(RenderCliReleaseOnly, SceneOptionReplacesTheRigsScene) {
   // A scene with a thinner laser than the rig's: the truth embeds it, and less light
   // enters (input flux scales with the beam's area: (1.5 / 3)^2 of the rig's).
-  const facetlab::calib::Rig rig = facetlab::calib::read_rig_file(plane_rig_);
-  facetlab::forward::Scene scene = facetlab::calib::scene_for_rig(rig);
+  const facetlab::rig::Rig rig = facetlab::rig::read_rig_file(plane_rig_);
+  facetlab::forward::Scene scene = facetlab::rig::scene_for_rig(rig);
   scene.beams[0].radius_mm = 1.5;
   std::ofstream(path("scene.json")) << facetlab::forward::scene_to_json(scene).dump();
   ASSERT_EQ(facetlab(render("thin", "--scene " + path("scene.json"))).exit_code, 0);

@@ -11,8 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
 
 namespace facetlab::cli {
 namespace {
@@ -27,7 +27,7 @@ class TraceCommand : public ::testing::Test {
             std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
-    // The seed ch. 7.4 prism: hypotenuse z = h/2 (h = 10 / sqrt 2), legs at 45 deg, n = 1.5.
+    // The thesis ch. 7.4 prism: hypotenuse z = h/2 (h = 10 / sqrt 2), legs at 45 deg, n = 1.5.
     std::ofstream(path("prism.json")) << R"({
       "format": "facetlab.stone/1",
       "material": {"refractive_index": 1.5, "absorption_per_mm": 0},
@@ -68,7 +68,7 @@ TEST_F(TraceCommand, WritesTracesTreeAndPlots) {
   for (const auto& beam : traces["exit_beams"]) {
     EXPECT_EQ(beam["path"].size(), beam["events"].get<std::string>().size());
     // Every ray stays in an xz plane (no end facet) and meets the legs at 45 deg > the
-    // critical angle 41.8 deg (seed ch. 7.4): light leaves through the hypotenuse only.
+    // critical angle 41.8 deg (thesis ch. 7.4): light leaves through the hypotenuse only.
     EXPECT_EQ(beam["path"].back(), "hypotenuse");
   }
   const auto tree = nlohmann::json::parse(read_text_file(path("tree.json")));

@@ -6,8 +6,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "forward/error.h"
 #include "tests/vision/synthetic_photo.h"
+#include "util/error.h"
 #include "vision/overlay.h"
 
 namespace facetlab::vision {
@@ -16,8 +16,8 @@ namespace {
 // Camera 150 mm below a plane screen at z = 100 (rig frame), looking along +z with no
 // distortion: pixel (u, v) sees the screen point (150 (u - cx) / f, 150 (v - cy) / f, 100)
 // (rig x = camera x, rig y = camera y). The hole (5 mm) is 800 x 5 / 150 = 26.7 px round.
-calib::Rig test_rig(int width, int height) {
-  calib::Rig rig;
+rig::Rig test_rig(int width, int height) {
+  rig::Rig rig;
   rig.camera.width_px = width;
   rig.camera.height_px = height;
   rig.camera.k_matrix << 800, 0, 0.5 * (width - 1), 0, 800, 0.5 * (height - 1), 0, 0, 1;
@@ -43,7 +43,7 @@ DetectPhotoRequest request_for(const cv::Mat& image) {
   return request;
 }
 
-std::string message_of(const DetectPhotoRequest& request, const calib::Rig& rig) {
+std::string message_of(const DetectPhotoRequest& request, const rig::Rig& rig) {
   try {
     detect_photo(request, rig);
   } catch (const InputError& e) {
@@ -56,7 +56,7 @@ TEST(VisionDetectPhoto, JsonCarriesContractKeysAndRigMaps) {
   testing::Camera c;
   c.width = 320;
   c.height = 240;
-  const calib::Rig rig = test_rig(c.width, c.height);
+  const rig::Rig rig = test_rig(c.width, c.height);
   const double cx = 159.5, cy = 119.5;
   // One spot in the hole (must be ignored), two outside.
   const std::vector<testing::Spot> spots = {
@@ -95,7 +95,7 @@ TEST(VisionDetectPhoto, MaskedRegionIgnored) {
   testing::Camera c;
   c.width = 320;
   c.height = 240;
-  const calib::Rig rig = test_rig(c.width, c.height);
+  const rig::Rig rig = test_rig(c.width, c.height);
   const std::vector<testing::Spot> spots = {{60.3, 60.6, 50000, 1.5}, {260.2, 180.7, 50000, 1.5}};
   const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, spots), 4);
   DetectPhotoRequest request = request_for(stored);
@@ -143,7 +143,7 @@ TEST(VisionDetectPhoto, MaskedRegionIgnored) {
 }
 
 TEST(VisionDetectPhoto, BadPhotosGiveOneLineMessages) {
-  const calib::Rig rig = test_rig(64, 48);
+  const rig::Rig rig = test_rig(64, 48);
   DetectPhotoRequest garbage;
   garbage.photo_bytes = "not a png";
   garbage.photo_name = "photo.png";

@@ -46,7 +46,7 @@ const Trace* nearest(const DetectionResult& result, double u, double v, std::siz
   return best_d < 1 ? best : nullptr;
 }
 
-// Saturated spots (as in seed Fig. 8.1) with one to three faint streaks each (peak 8 x the
+// Saturated spots (as in thesis Fig. 8.1) with one to three faint streaks each (peak 8 x the
 // background noise on their axis, falling off over 12 px, sigma 1.2 px across), with other
 // spots 25-30 px away: every streak found within 3 degrees, no extra ones.
 TEST(VisionProtrusions, DirectionsWithinThreeDegrees) {

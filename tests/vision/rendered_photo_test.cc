@@ -1,4 +1,4 @@
-// Detection on photos from the renderer (calib/photo_renderer.h), whose truth is known: a
+// Detection on photos from the renderer (render/photo_renderer.h), whose truth is known: a
 // chaton (forward::make_cut) lit by the laser of testdata/rigs/lab_plane.json, traced,
 // and photographed at half the rig's resolution (1000 x 1000: K and image_size halved, so
 // the test stays fast; the traces are the same polygons, half as large). The renderer's
@@ -15,11 +15,11 @@
 #include <random>
 #include <vector>
 
-#include "calib/photo_renderer.h"
-#include "calib/rig_json.h"
 #include "forward/cuts.h"
 #include "forward/material.h"
 #include "forward/tracer.h"
+#include "render/photo_renderer.h"
+#include "rig/rig_json.h"
 #include "vision/detect_photo.h"
 
 namespace facetlab::vision {
@@ -27,9 +27,9 @@ namespace {
 
 // K and image_size scaled by `scale`: pixel centres map as (u + 0.5) scale - 0.5, the
 // distortion acts on normalised coordinates and stays.
-calib::Rig scaled_lab_plane(double scale) {
-  calib::Rig rig =
-      calib::read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
+rig::Rig scaled_lab_plane(double scale) {
+  rig::Rig rig =
+      rig::read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
   rig.camera.width_px = static_cast<int>(std::lround(rig.camera.width_px * scale));
   rig.camera.height_px = static_cast<int>(std::lround(rig.camera.height_px * scale));
   auto& k = rig.camera.k_matrix;
@@ -45,11 +45,11 @@ calib::Rig scaled_lab_plane(double scale) {
 constexpr double kAmbientE = 25.0;
 
 struct Scene {
-  calib::Rig rig = scaled_lab_plane(0.5);
-  calib::RenderOptions options;
-  calib::SensorSettings sensor;
+  rig::Rig rig = scaled_lab_plane(0.5);
+  render::RenderOptions options;
+  render::SensorSettings sensor;
   forward::TraceResult traced;
-  calib::RenderedLight light;
+  render::RenderedLight light;
 };
 
 const Scene& chaton_scene() {
@@ -58,14 +58,14 @@ const Scene& chaton_scene() {
     s.options.ambient_e_per_px = kAmbientE;
     const forward::Stone stone =
         forward::make_cut("chaton", {}, *forward::named_material("lead_crystal"));
-    s.traced = forward::trace_scene(stone, calib::scene_for_rig(s.rig));
-    s.light = calib::render_light(s.rig, s.traced, s.options);
+    s.traced = forward::trace_scene(stone, rig::scene_for_rig(s.rig));
+    s.light = render::render_light(s.rig, s.traced, s.options);
     return s;
   }();
   return scene;
 }
 
-DetectPhotoResult detect_rendered(const Scene& scene, const calib::Photo& photo,
+DetectPhotoResult detect_rendered(const Scene& scene, const render::Photo& photo,
                                   DetectOptions options = {}) {
   std::vector<uchar> png;
   cv::imencode(".png", photo.image, png);
@@ -74,7 +74,7 @@ DetectPhotoResult detect_rendered(const Scene& scene, const calib::Photo& photo,
   request.photo_name = "rendered.png";
   request.detect = options;
   // The sensor's conversion is known here; a user passes --gain and --black-level.
-  request.detect.gain_e_per_dn = 1.0 / calib::effective_dn_per_e(scene.sensor);
+  request.detect.gain_e_per_dn = 1.0 / render::effective_dn_per_e(scene.sensor);
   request.detect.black_level_dn = scene.sensor.black_level_dn;
   return detect_photo(request, scene.rig);
 }
@@ -249,7 +249,7 @@ const Outcome& without_speckle() {
   static const Outcome outcome = [] {
     const Scene& scene = chaton_scene();
     Outcome o;
-    const calib::Photo photo = calib::photograph(scene.light, scene.options, scene.sensor, 5);
+    const render::Photo photo = render::photograph(scene.light, scene.options, scene.sensor, 5);
     const auto hole = hole_in_pixels(scene.rig);
     o.truths = truths_of(scene, hole);
     o.detected = detect_rendered(scene, photo);
@@ -261,7 +261,7 @@ const Outcome& without_speckle() {
   return outcome;
 }
 
-// The brief's numbers (issue 5), on a photo with shot and read noise and no speckle:
+// The detection targets (docs/detection.md), on a photo with shot and read noise and no speckle:
 // centroid RMS < 0.05 px for isolated unsaturated traces of peak SNR >= 50, saturation
 // bias < 0.1 px, recall >= 99 % above peak SNR 10, false detections <= 1 %. The counts
 // guard against a photo that would test nothing (the chaton throws ~490 visible traces,
@@ -376,11 +376,11 @@ TEST(VisionRenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
   Scene speckled = scene;
   speckled.sensor.speckle_grain_px = 1.0;
   const std::uint64_t seed = 9;
-  const calib::Photo photo = calib::photograph(scene.light, scene.options, speckled.sensor, seed);
-  // The speckle is the first thing the photo's generator draws (calib::mean_electrons).
+  const render::Photo photo = render::photograph(scene.light, scene.options, speckled.sensor, seed);
+  // The speckle is the first thing the photo's generator draws (render::mean_electrons).
   std::mt19937_64 rng(seed);
   const cv::Mat speckle =
-      calib::speckle_pattern(photo.image.size(), speckled.sensor.speckle_grain_px, rng);
+      render::speckle_pattern(photo.image.size(), speckled.sensor.speckle_grain_px, rng);
   const auto hole = hole_in_pixels(scene.rig);
   const std::vector<Truth> truths = truths_of(scene, hole);
   // Speckle grains make dips inside a trace that the default split (0.7 px smoothing,
@@ -393,7 +393,7 @@ TEST(VisionRenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
       evaluate(truths, detected, trace_electrons(scene), background_noise_e(scene));
   print("rendered chaton, speckle grain 1 px", e);
   // Each measured trace's own light, rendered alone (its exit beam only, no room light).
-  calib::RenderOptions alone_options = scene.options;
+  render::RenderOptions alone_options = scene.options;
   alone_options.ambient_e_per_px = 0;
   std::vector<int> beam_of_truth;
   for (const auto& t : scene.light.traces) {
@@ -410,7 +410,7 @@ TEST(VisionRenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
     }
     forward::TraceResult one = scene.traced;
     one.exit_beams = {scene.traced.exit_beams[static_cast<std::size_t>(beam_of_truth[t])]};
-    const cv::Mat light = calib::render_light(scene.rig, one, alone_options).flux_w;
+    const cv::Mat light = render::render_light(scene.rig, one, alone_options).flux_w;
     const Eigen::Vector2d unmoved = weighted_centroid(light, {});
     const Eigen::Vector2d moved = weighted_centroid(light, speckle);
     const Eigen::Vector2d found(traces[static_cast<std::size_t>(k)].u,

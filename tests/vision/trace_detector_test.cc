@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <random>
 
-#include "forward/error.h"
 #include "tests/vision/synthetic_photo.h"
+#include "util/error.h"
 
 namespace facetlab::vision {
 namespace {
@@ -89,7 +89,7 @@ Accuracy centroid_accuracy(const Camera& c, double peak_snr, double sigma_px, st
   return a;
 }
 
-// Well exposed (peak SNR 50 and 100, sigma 1.5 px): the brief asks for < 0.05 px RMS. The
+// Well exposed (peak SNR 50 and 100, sigma 1.5 px): the detection target is < 0.05 px RMS. The
 // predicted sigma_px must agree with the scatter (within 25 %: 250 spots give the RMS to
 // about +-5 %).
 TEST(VisionTraceDetector, CentroidErrorWellExposed) {

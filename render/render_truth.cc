@@ -1,9 +1,11 @@
-#include "calib/render_truth.h"
+#include "render/render_truth.h"
 
-#include "calib/rig_json.h"
 #include "forward/scene_json.h"
+#include "rig/rig_json.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::rig_to_json;
 namespace {
 
 nlohmann::json vector_json(const Eigen::Vector3d& v) {
@@ -79,4 +81,4 @@ nlohmann::json render_truth_to_json(const RenderRecord& record) {
   return out;
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

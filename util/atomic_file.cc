@@ -1,14 +1,14 @@
-#include "forward/atomic_file.h"
+#include "util/atomic_file.h"
 
+#include <unistd.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab {
 
@@ -21,7 +21,8 @@ void write_file_atomically(const std::string& path, const std::string& content) 
       target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(getpid()));
   {
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(located(path, "", std::string("cannot write: ") + std::strerror(errno)));
+    if (!out)
+      throw InputError(located(path, "", std::string("cannot write: ") + std::strerror(errno)));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.flush();
     if (!out) {

@@ -1,12 +1,12 @@
-#include "calib/sensor_model.h"
+#include "render/sensor_model.h"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "forward/error.h"
+#include "util/error.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
 namespace {
 
 void require(bool ok, const std::string& field, const std::string& problem) {
@@ -124,4 +124,4 @@ cv::Mat electrons_to_image(const cv::Mat& electrons, const SensorSettings& senso
   return out;
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

@@ -1,4 +1,4 @@
-#include "calib/camera_model.h"
+#include "rig/camera_model.h"
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 #include <random>
 #include <vector>
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 namespace {
 
 // The lenses of the shipped rigs (testdata/rigs) plus a thin-prism one and a 4-coefficient
@@ -120,9 +120,9 @@ TEST(CameraModelTest, JetValueIsTheDoubleBitForBitAndDerivativesMatchDifferences
       const Eigen::Vector3d point(lateral(random) * 300, lateral(random) * 300, 300.0);
       Eigen::Vector2d pixel;
       ASSERT_TRUE(project_to_pixel(camera, point, &pixel));
-      Vector3<Jet3> point_jet;
+      Vec3<Jet3> point_jet;
       for (int a = 0; a < 3; ++a) point_jet[a] = Jet3(point[a], a);
-      Vector2<Jet3> pixel_jet;
+      Vec2<Jet3> pixel_jet;
       ASSERT_TRUE(project_to_pixel(camera_jet, point_jet, &pixel_jet));
       EXPECT_EQ(std::memcmp(&pixel_jet.x().a, &pixel.x(), sizeof(double)), 0);
       EXPECT_EQ(std::memcmp(&pixel_jet.y().a, &pixel.y(), sizeof(double)), 0);
@@ -155,8 +155,8 @@ TEST(CameraModelTest, DistortionJacobianMatchesAutomaticDifferentiation) {
     for (int i = 0; i < 200; ++i) {
       const Eigen::Vector2d xy(coordinate(random), coordinate(random));
       const Eigen::Matrix2d jacobian = distortion_jacobian(camera.distortion, xy);
-      const Vector2<Jet2> distorted = distort_normalised(
-          camera_jet.distortion, Vector2<Jet2>(Jet2(xy.x(), 0), Jet2(xy.y(), 1)));
+      const Vec2<Jet2> distorted =
+          distort_normalised(camera_jet.distortion, Vec2<Jet2>(Jet2(xy.x(), 0), Jet2(xy.y(), 1)));
       for (int row = 0; row < 2; ++row) {
         for (int col = 0; col < 2; ++col) {
           EXPECT_NEAR(jacobian(row, col), distorted[row].v[col], 1e-12) << lens.name;
@@ -226,9 +226,9 @@ TEST(CameraModelTest, UndistortionJetDerivativesAreTheInverseJacobian) {
     const PinholeCamera<double> camera = camera_for(lens);
     const Eigen::Vector2d xy(0.55 * lens.max_radius, -0.6 * lens.max_radius);
     const Eigen::Vector2d pixel = pixel_from_normalised(camera, xy);
-    Vector2<Jet2> recovered;
+    Vec2<Jet2> recovered;
     ASSERT_TRUE(normalised_from_pixel(
-        camera.cast<Jet2>(), Vector2<Jet2>(Jet2(pixel.x(), 0), Jet2(pixel.y(), 1)), &recovered));
+        camera.cast<Jet2>(), Vec2<Jet2>(Jet2(pixel.x(), 0), Jet2(pixel.y(), 1)), &recovered));
     const Eigen::Matrix2d expected = distortion_jacobian(camera.distortion, xy).inverse() *
                                      Eigen::Vector2d(1 / camera.fx, 1 / camera.fy).asDiagonal();
     for (int row = 0; row < 2; ++row) {
@@ -301,4 +301,4 @@ TEST(LensFoldTest, InsideLensFoldAgreesWithTheScanForEachOfSeveralLenses) {
 }
 
 }  // namespace
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

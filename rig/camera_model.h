@@ -18,7 +18,9 @@
 #include <cstddef>
 #include <vector>
 
-namespace facetlab::calib {
+#include "util/vec.h"
+
+namespace facetlab::rig {
 
 // The value of a scalar without its derivatives, for decisions (which branch of the lens
 // is physical) that must not depend on how the value is differentiated.
@@ -29,11 +31,6 @@ template <typename T, int N>
 double scalar_part(const ceres::Jet<T, N>& x) {
   return scalar_part(x.a);
 }
-
-template <typename T>
-using Vector2 = Eigen::Matrix<T, 2, 1>;
-template <typename T>
-using Vector3 = Eigen::Matrix<T, 3, 1>;
 
 // Distortion slots in OpenCV order: k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4. OpenCV's 4-, 5-,
 // 8- and 12-coefficient models are this with the missing slots zero. (The 14-coefficient
@@ -87,7 +84,7 @@ inline PinholeCamera<double> pinhole_camera(const Eigen::Matrix3d& k_matrix,
 //   yd = y R + p1 (r2 + 2 y^2) + 2 p2 x y + s3 r2 + s4 r2^2
 // with R = (1 + k1 r2 + k2 r2^2 + k3 r2^3) / (1 + k4 r2 + k5 r2^2 + k6 r2^3).
 template <typename T>
-Vector2<T> distort_normalised(const std::array<T, kDistortionSlots>& k, const Vector2<T>& xy) {
+Vec2<T> distort_normalised(const std::array<T, kDistortionSlots>& k, const Vec2<T>& xy) {
   const T& x = xy.x();
   const T& y = xy.y();
   const T r2 = x * x + y * y;
@@ -98,8 +95,8 @@ Vector2<T> distort_normalised(const std::array<T, kDistortionSlots>& k, const Ve
   const T a3 = r2 + 2.0 * y * y;
   const T cdist = 1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6;
   const T icdist2 = 1.0 / (1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6);
-  return Vector2<T>(x * cdist * icdist2 + k[2] * a1 + k[3] * a2 + k[8] * r2 + k[9] * r4,
-                    y * cdist * icdist2 + k[2] * a3 + k[3] * a1 + k[10] * r2 + k[11] * r4);
+  return Vec2<T>(x * cdist * icdist2 + k[2] * a1 + k[3] * a2 + k[8] * r2 + k[9] * r4,
+                 y * cdist * icdist2 + k[2] * a3 + k[3] * a1 + k[10] * r2 + k[11] * r4);
 }
 
 // d/dr of the radial map r -> r R(r^2) at r^2 = r2: R + 2 r2 dR/d(r2).
@@ -154,7 +151,7 @@ bool inside_lens_fold(const std::array<T, kDistortionSlots>& distortion, const T
 // (tests check it against automatic differentiation).
 template <typename T>
 Eigen::Matrix<T, 2, 2> distortion_jacobian(const std::array<T, kDistortionSlots>& k,
-                                           const Vector2<T>& xy) {
+                                           const Vec2<T>& xy) {
   const T& x = xy.x();
   const T& y = xy.y();
   const T r2 = x * x + y * y;
@@ -180,9 +177,9 @@ Eigen::Matrix<T, 2, 2> distortion_jacobian(const std::array<T, kDistortionSlots>
 
 // Normalised undistorted coordinates -> pixel.
 template <typename T>
-Vector2<T> pixel_from_normalised(const PinholeCamera<T>& camera, const Vector2<T>& xy) {
-  const Vector2<T> distorted = distort_normalised(camera.distortion, xy);
-  return Vector2<T>(distorted.x() * camera.fx + camera.cx, distorted.y() * camera.fy + camera.cy);
+Vec2<T> pixel_from_normalised(const PinholeCamera<T>& camera, const Vec2<T>& xy) {
+  const Vec2<T> distorted = distort_normalised(camera.distortion, xy);
+  return Vec2<T>(distorted.x() * camera.fx + camera.cx, distorted.y() * camera.fy + camera.cy);
 }
 
 // A point in the camera frame -> pixel, as cv::projectPoints with rvec = tvec = 0 (which
@@ -190,11 +187,11 @@ Vector2<T> pixel_from_normalised(const PinholeCamera<T>& camera, const Vector2<T
 // point not in front of the camera (z <= 0) or past the lens's first fold (see
 // inside_lens_fold), both of which OpenCV would project anyway.
 template <typename T>
-bool project_to_pixel(const PinholeCamera<T>& camera, const Vector3<T>& point_in_camera,
-                      Vector2<T>* pixel) {
+bool project_to_pixel(const PinholeCamera<T>& camera, const Vec3<T>& point_in_camera,
+                      Vec2<T>* pixel) {
   if (!(point_in_camera.z() > 0.0)) return false;
   const T inverse_z = 1.0 / point_in_camera.z();
-  const Vector2<T> xy(point_in_camera.x() * inverse_z, point_in_camera.y() * inverse_z);
+  const Vec2<T> xy(point_in_camera.x() * inverse_z, point_in_camera.y() * inverse_z);
   if (!inside_lens_fold(camera.distortion, T(xy.squaredNorm()))) return false;
   *pixel = pixel_from_normalised(camera, xy);
   return true;
@@ -223,26 +220,25 @@ inline constexpr int kUndistortMaxHalvings = 30;
 // With T = ceres::Jet the derivatives converge with the value: the last step is taken at
 // a residual below the tolerance, so they are the implicit-function derivatives.
 template <typename T>
-bool normalised_from_pixel(const PinholeCamera<T>& camera, const Vector2<T>& pixel,
-                           Vector2<T>* xy) {
+bool normalised_from_pixel(const PinholeCamera<T>& camera, const Vec2<T>& pixel, Vec2<T>* xy) {
   using std::sqrt;
-  const Vector2<T> target((pixel.x() - camera.cx) / camera.fx, (pixel.y() - camera.cy) / camera.fy);
+  const Vec2<T> target((pixel.x() - camera.cx) / camera.fx, (pixel.y() - camera.cy) / camera.fy);
   const T scale = 1.0 + sqrt(target.squaredNorm());
   const T tolerance = kUndistortTolerance * scale;
-  Vector2<T> estimate = target;
-  Vector2<T> residual = distort_normalised(camera.distortion, estimate) - target;
+  Vec2<T> estimate = target;
+  Vec2<T> residual = distort_normalised(camera.distortion, estimate) - target;
   T residual_norm = sqrt(residual.squaredNorm());
   for (int iteration = 0; iteration < kUndistortMaxIterations; ++iteration) {
     const Eigen::Matrix<T, 2, 2> j = distortion_jacobian(camera.distortion, estimate);
     const T determinant = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
     if (!(determinant > 0.0)) return false;  // a fold: no physical preimage this way
     // Step = J^-1 residual, by Cramer's rule.
-    const Vector2<T> step((j(1, 1) * residual.x() - j(0, 1) * residual.y()) / determinant,
-                          (j(0, 0) * residual.y() - j(1, 0) * residual.x()) / determinant);
+    const Vec2<T> step((j(1, 1) * residual.x() - j(0, 1) * residual.y()) / determinant,
+                       (j(0, 0) * residual.y() - j(1, 0) * residual.x()) / determinant);
     const bool last_step = residual_norm < tolerance;
     T fraction = T(1.0);
-    Vector2<T> trial = estimate - step;
-    Vector2<T> trial_residual = distort_normalised(camera.distortion, trial) - target;
+    Vec2<T> trial = estimate - step;
+    Vec2<T> trial_residual = distort_normalised(camera.distortion, trial) - target;
     T trial_norm = sqrt(trial_residual.squaredNorm());
     // Halve the step until the residual falls (always, near the root) at a point where
     // the map is still locally invertible.
@@ -274,12 +270,12 @@ bool normalised_from_pixel(const PinholeCamera<T>& camera, const Vector2<T>& pix
 
 // Pixel -> ray direction in the camera frame (x, y, 1), not normalised.
 template <typename T>
-bool camera_ray_from_pixel(const PinholeCamera<T>& camera, const Vector2<T>& pixel,
-                           Vector3<T>* ray_in_camera) {
-  Vector2<T> xy;
+bool camera_ray_from_pixel(const PinholeCamera<T>& camera, const Vec2<T>& pixel,
+                           Vec3<T>* ray_in_camera) {
+  Vec2<T> xy;
   if (!normalised_from_pixel(camera, pixel, &xy)) return false;
-  *ray_in_camera = Vector3<T>(xy.x(), xy.y(), T(1.0));
+  *ray_in_camera = Vec3<T>(xy.x(), xy.y(), T(1.0));
   return true;
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

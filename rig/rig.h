@@ -1,6 +1,6 @@
 #pragma once
 
-// The lab rig of seed ch. 4.4 (Fig. 4.2, 4.5, 4.6): a laser lights the stone from above,
+// The lab rig of thesis ch. 4.4 (Fig. 4.2, 4.5, 4.6): a laser lights the stone from above,
 // the exit beams thrown back land on a screen (plane or hemisphere) with a hole for the
 // laser, and a camera photographs the screen. Every downstream part maps between the
 // camera's pixels, points on the screen and directions from the stone through this.
@@ -13,10 +13,10 @@
 #include <optional>
 #include <vector>
 
-#include "calib/camera_model.h"
 #include "forward/scene.h"
+#include "rig/camera_model.h"
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 
 struct Camera {
   int width_px = 0;
@@ -60,11 +60,11 @@ inline const Eigen::Vector3d& stone_center_in_rig(const Rig& rig) {
 // or the nearer sphere crossing ahead (the far one from inside the sphere). False when the
 // ray runs parallel to the plane or away from it, or misses the sphere.
 template <typename T>
-bool screen_point_from_ray(const forward::Screen& screen, const Vector3<T>& origin_in_rig,
-                           const Vector3<T>& direction_in_rig, Vector3<T>* point_in_rig) {
+bool screen_point_from_ray(const forward::Screen& screen, const Vec3<T>& origin_in_rig,
+                           const Vec3<T>& direction_in_rig, Vec3<T>* point_in_rig) {
   using std::sqrt;
   if (screen.kind == forward::Screen::Kind::kPlane) {
-    const Vector3<T> normal = screen.normal_in_rig.cast<T>();
+    const Vec3<T> normal = screen.normal_in_rig.cast<T>();
     const T along = direction_in_rig.dot(normal);
     if (!(along > 0.0) && !(along < 0.0)) return false;  // parallel (or not a number)
     const T s = (screen.point_in_rig.cast<T>() - origin_in_rig).dot(normal) / along;
@@ -74,7 +74,7 @@ bool screen_point_from_ray(const forward::Screen& screen, const Vector3<T>& orig
   }
   if (screen.kind != forward::Screen::Kind::kSphere) return false;
   // |m + s d|^2 = R^2 with m = origin - centre: a s^2 + 2 b s + c = 0.
-  const Vector3<T> m = origin_in_rig - screen.center_in_rig.cast<T>();
+  const Vec3<T> m = origin_in_rig - screen.center_in_rig.cast<T>();
   const T a = direction_in_rig.squaredNorm();
   const T b = m.dot(direction_in_rig);
   const T c = m.squaredNorm() - screen.radius_mm * screen.radius_mm;
@@ -93,19 +93,19 @@ bool screen_point_from_ray(const forward::Screen& screen, const Vector3<T>& orig
 // A point in the rig frame (on the screen, or anywhere) -> pixel. False for a point not in
 // front of the camera.
 template <typename T>
-bool pixel_from_screen_point(const Rig& rig, const Vector3<T>& point_in_rig, Vector2<T>* pixel) {
+bool pixel_from_screen_point(const Rig& rig, const Vec3<T>& point_in_rig, Vec2<T>* pixel) {
   const Eigen::Matrix<T, 3, 3> camera_from_rig =
       rig.camera.rig_from_camera_rotation.transpose().cast<T>();
-  const Vector3<T> point_in_camera =
+  const Vec3<T> point_in_camera =
       camera_from_rig * (point_in_rig - rig.camera.rig_from_camera_translation_mm.cast<T>());
   return project_to_pixel(pinhole_camera(rig.camera).cast<T>(), point_in_camera, pixel);
 }
 
 // Pixel -> the camera ray in the rig frame (origin at the camera centre, unit direction).
 template <typename T>
-bool ray_from_pixel(const Rig& rig, const Vector2<T>& pixel, Vector3<T>* origin_in_rig,
-                    Vector3<T>* direction_in_rig) {
-  Vector3<T> ray_in_camera;
+bool ray_from_pixel(const Rig& rig, const Vec2<T>& pixel, Vec3<T>* origin_in_rig,
+                    Vec3<T>* direction_in_rig) {
+  Vec3<T> ray_in_camera;
   if (!camera_ray_from_pixel(pinhole_camera(rig.camera).cast<T>(), pixel, &ray_in_camera)) {
     return false;
   }
@@ -115,9 +115,9 @@ bool ray_from_pixel(const Rig& rig, const Vector2<T>& pixel, Vector3<T>* origin_
 }
 
 template <typename T>
-bool screen_point_from_pixel(const Rig& rig, const Vector2<T>& pixel, Vector3<T>* point_in_rig) {
-  Vector3<T> origin;
-  Vector3<T> direction;
+bool screen_point_from_pixel(const Rig& rig, const Vec2<T>& pixel, Vec3<T>* point_in_rig) {
+  Vec3<T> origin;
+  Vec3<T> direction;
   if (!ray_from_pixel(rig, pixel, &origin, &direction)) return false;
   return screen_point_from_ray(rig.screen, origin, direction, point_in_rig);
 }
@@ -125,28 +125,28 @@ bool screen_point_from_pixel(const Rig& rig, const Vector2<T>& pixel, Vector3<T>
 // Unit direction from the stone's nominal centre to the point. (A point at the centre has
 // no direction; the result is then not finite, and the rig reader keeps screens away.)
 template <typename T>
-Vector3<T> direction_from_screen_point(const Rig& rig, const Vector3<T>& point_in_rig) {
+Vec3<T> direction_from_screen_point(const Rig& rig, const Vec3<T>& point_in_rig) {
   return (point_in_rig - stone_center_in_rig(rig).cast<T>()).normalized();
 }
 
 // Where the ray from the stone's nominal centre along the direction meets the screen.
 template <typename T>
-bool screen_point_from_direction(const Rig& rig, const Vector3<T>& direction_in_rig,
-                                 Vector3<T>* point_in_rig) {
-  return screen_point_from_ray(rig.screen, Vector3<T>(stone_center_in_rig(rig).cast<T>()),
+bool screen_point_from_direction(const Rig& rig, const Vec3<T>& direction_in_rig,
+                                 Vec3<T>* point_in_rig) {
+  return screen_point_from_ray(rig.screen, Vec3<T>(stone_center_in_rig(rig).cast<T>()),
                                direction_in_rig, point_in_rig);
 }
 
 template <typename T>
-bool pixel_from_direction(const Rig& rig, const Vector3<T>& direction_in_rig, Vector2<T>* pixel) {
-  Vector3<T> point;
+bool pixel_from_direction(const Rig& rig, const Vec3<T>& direction_in_rig, Vec2<T>* pixel) {
+  Vec3<T> point;
   if (!screen_point_from_direction(rig, direction_in_rig, &point)) return false;
   return pixel_from_screen_point(rig, point, pixel);
 }
 
 template <typename T>
-bool direction_from_pixel(const Rig& rig, const Vector2<T>& pixel, Vector3<T>* direction_in_rig) {
-  Vector3<T> point;
+bool direction_from_pixel(const Rig& rig, const Vec2<T>& pixel, Vec3<T>* direction_in_rig) {
+  Vec3<T> point;
   if (!screen_point_from_pixel(rig, pixel, &point)) return false;
   *direction_in_rig = direction_from_screen_point(rig, point);
   return true;
@@ -178,4 +178,4 @@ bool pixel_in_image(const Camera& camera, const Eigen::Vector2d& pixel);
 // through `through`, the rig's screen and nominal stone pose; default limits and model.
 forward::Scene scene_for_rig(const Rig& rig);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

@@ -1,4 +1,4 @@
-#include "calib/photo_renderer.h"
+#include "render/photo_renderer.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -10,9 +10,23 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "forward/error.h"
+#include "util/error.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::Camera;
+using rig::camera_ray_from_pixel;
+using rig::in_screen_hole;
+using rig::pinhole_camera;
+using rig::PinholeCamera;
+using rig::pixel_from_normalised;
+using rig::pixel_from_screen_point;
+using rig::pixel_in_image;
+using rig::radial_slope;
+using rig::Rig;
+using rig::screen_hole_center_in_rig;
+using rig::screen_point_from_pixel;
+using rig::screen_point_from_ray;
 namespace {
 
 using Eigen::Vector2d;
@@ -607,4 +621,4 @@ double exposure_for_peak(const RenderedLight& light, const SensorSettings& senso
   return fraction * sensor.full_well_e / (peak_w * sensor.gain_e_per_j);
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

@@ -1,8 +1,8 @@
-#include "calib/rig.h"
+#include "rig/rig.h"
 
 #include <cmath>
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 
 std::optional<Eigen::Vector2d> pixel_from_screen_point(const Rig& rig,
                                                        const Eigen::Vector3d& point_in_rig) {
@@ -78,4 +78,4 @@ forward::Scene scene_for_rig(const Rig& rig) {
   return scene;
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

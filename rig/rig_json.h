@@ -5,9 +5,9 @@
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 
-#include "calib/rig.h"
+#include "rig/rig.h"
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 
 inline constexpr const char* kRigFormat = "facetlab.rig/1";
 
@@ -37,4 +37,4 @@ void write_rig_file(const std::string& path, const Rig& rig);  // atomic
 std::string intrinsics_to_opencv_yaml(const Rig& rig);
 std::string intrinsics_to_opencv_yaml(const Camera& camera);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

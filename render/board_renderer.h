@@ -1,6 +1,6 @@
 #pragma once
 
-// Calibration images with known truth: a chessboard or ChArUco board (CONTRACT BOARD
+// Calibration images with known truth: a chessboard or ChArUco board (docs/formats.md BOARD
 // spec) printed on the screen or held in front of the camera, photographed by the rig's
 // camera. Inverse mapping: each pixel's ray (lens distortion inverted) meets the board
 // plane, where the printed pattern is looked up; pixels whose corners disagree on the
@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/rig.h"
-#include "calib/sensor_model.h"
+#include "render/sensor_model.h"
+#include "rig/rig.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
 
 struct BoardSpec {
   enum class Kind { kChessboard, kCharuco };
@@ -41,7 +41,7 @@ std::string board_spec_text(const BoardSpec& spec);
 // y (SX - 1) + x at ((x + 1) s, (y + 1) s).
 std::vector<Eigen::Vector2d> board_corners_mm(const BoardSpec& spec);
 
-// CONTRACT PLACEMENT: the object frame in the rig frame. Axes unit and perpendicular.
+// PLACEMENT (docs/formats.md): the object frame in the rig frame. Axes unit and perpendicular.
 struct BoardPlacement {
   Eigen::Vector3d origin_in_rig = Eigen::Vector3d::Zero();
   Eigen::Vector3d x_axis_in_rig = Eigen::Vector3d::UnitX();
@@ -52,10 +52,10 @@ nlohmann::json placement_to_json(const BoardPlacement& placement);
 
 // The board printed on a plane screen, centred where the camera's principal ray meets it,
 // x along the rig's x axis projected into the screen. Throws InputError for a sphere screen.
-BoardPlacement board_on_screen(const Rig& rig, const BoardSpec& spec);
+BoardPlacement board_on_screen(const rig::Rig& rig, const BoardSpec& spec);
 // A hand-held board: centred at `centre_in_rig`, facing the camera, tilted by tilt_deg
 // about its own x axis and turned by turn_deg about the line of sight.
-BoardPlacement board_facing_camera(const Rig& rig, const BoardSpec& spec,
+BoardPlacement board_facing_camera(const rig::Rig& rig, const BoardSpec& spec,
                                    const Eigen::Vector3d& centre_in_rig, double tilt_deg,
                                    double turn_deg);
 
@@ -72,13 +72,13 @@ struct BoardImage {
   std::vector<std::optional<Eigen::Vector2d>> corner_pixels;  // true, per board corner
 };
 
-BoardImage render_board(const Camera& camera, const BoardSpec& spec,
+BoardImage render_board(const rig::Camera& camera, const BoardSpec& spec,
                         const BoardPlacement& placement, const BoardRenderOptions& options,
                         const SensorSettings& sensor, std::uint64_t seed);
 
 // facetlab.board_truth/1: board spec, placement, camera, corners {id, object_mm, pixel}.
-nlohmann::json board_truth_to_json(const Camera& camera, const BoardSpec& spec,
+nlohmann::json board_truth_to_json(const rig::Camera& camera, const BoardSpec& spec,
                                    const BoardPlacement& placement, const BoardImage& image,
                                    std::uint64_t seed);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

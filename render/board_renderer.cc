@@ -1,4 +1,4 @@
-#include "calib/board_renderer.h"
+#include "render/board_renderer.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -10,10 +10,19 @@
 #include <random>
 #include <sstream>
 
-#include "calib/rig_json.h"
-#include "forward/error.h"
+#include "rig/rig_json.h"
+#include "util/error.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::Camera;
+using rig::camera_ray_from_pixel;
+using rig::camera_to_json;
+using rig::pinhole_camera;
+using rig::PinholeCamera;
+using rig::project_to_pixel;
+using rig::Rig;
+using rig::screen_point_from_ray;
 namespace {
 
 using Eigen::Vector2d;
@@ -444,4 +453,4 @@ nlohmann::json board_truth_to_json(const Camera& camera, const BoardSpec& spec,
           {"camera", camera_to_json(camera)},          {"corners", corners}};
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

@@ -1,4 +1,4 @@
-#include "inverse/report_html.h"
+#include "tools/report_html.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "forward/markup_text.h"
+#include "util/markup_text.h"
 
 namespace facetlab::inverse {
 namespace {
 
 // ---------------------------------------------------------------------------------------
-// Text for element content or a double-quoted attribute (forward/markup_text.h).
+// Text for element content or a double-quoted attribute (util/markup_text.h).
 std::string escaped(const std::string& text) {
   return markup_escaped(text, Markup::kHtml);
 }

@@ -2,7 +2,7 @@
 
 // The camera sensor that turns the light on the screen into a photograph: exposure, shot
 // noise, saturation, read noise, black level, quantisation and gamma, with optional laser
-// speckle (seed ch. 4.4 photographs of exit beams on the screen; docs/rendering.md).
+// speckle (thesis ch. 4.4 photographs of exit beams on the screen; docs/rendering.md).
 //
 // Units: the renderer's light image is radiant flux per pixel in W (the flux whose screen
 // light the pixel sees). Photo-electrons = flux_W x exposure_s x gain_e_per_j, where the
@@ -15,7 +15,7 @@
 #include <random>
 #include <string>
 
-namespace facetlab::calib {
+namespace facetlab::render {
 
 struct SensorSettings {
   double exposure_s = 0.01;
@@ -53,4 +53,4 @@ cv::Mat electrons_to_image(const cv::Mat& electrons, const SensorSettings& senso
 // The settings as JSON-friendly text for the truth file and --help ("on"/"off").
 const char* on_off(bool value);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

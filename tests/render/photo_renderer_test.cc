@@ -1,4 +1,4 @@
-#include "calib/photo_renderer.h"
+#include "render/photo_renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -11,14 +11,20 @@
 #include <string>
 #include <utility>
 
-#include "calib/render_truth.h"
-#include "calib/rig_json.h"
-#include "calib/sensor_model.h"
 #include "forward/cuts.h"
-#include "forward/error.h"
 #include "forward/tracer.h"
+#include "render/render_truth.h"
+#include "render/sensor_model.h"
+#include "rig/rig_json.h"
+#include "util/error.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::pixel_from_screen_point;
+using rig::pixel_in_image;
+using rig::read_rig_file;
+using rig::Rig;
+using rig::scene_for_rig;
 namespace {
 
 using Eigen::Vector2d;
@@ -472,4 +478,4 @@ TEST(PhotoRendererTestReleaseOnly, RoundBrilliantAddsUp) {
 }
 
 }  // namespace
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

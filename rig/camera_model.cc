@@ -1,10 +1,10 @@
-#include "calib/camera_model.h"
+#include "rig/camera_model.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 namespace {
 
 // A polynomial in s = r^2 (normalised radius squared), coefficients from s^0 up.
@@ -88,4 +88,4 @@ bool within_proven_unfolded(const std::array<double, kDistortionSlots>& k, doubl
   return false;
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

@@ -1,13 +1,15 @@
-#include "forward/json_access.h"
+#include "util/json_access.h"
 
 #include <cmath>
 
-#include "forward/error.h"
+#include "util/error.h"
 
 namespace facetlab {
 
 namespace {
-const char* type_name(const nlohmann::json& v) { return v.type_name(); }
+const char* type_name(const nlohmann::json& v) {
+  return v.type_name();
+}
 }  // namespace
 
 void JsonPlace::fail(const std::string& problem) const {
@@ -64,7 +66,8 @@ int JsonPlace::integer() const {
 }
 
 bool JsonPlace::boolean() const {
-  if (!value_->is_boolean()) fail(std::string("expected true or false, found ") + type_name(*value_));
+  if (!value_->is_boolean())
+    fail(std::string("expected true or false, found ") + type_name(*value_));
   return value_->get<bool>();
 }
 
@@ -115,18 +118,24 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& file)
     std::string what = e.what();
     const auto colon = what.find("syntax error");
     if (colon != std::string::npos) what = what.substr(colon);
-    throw InputError(located(file, "line " + std::to_string(line) + ", column " + std::to_string(column),
+    throw InputError(located(file,
+                             "line " + std::to_string(line) + ", column " + std::to_string(column),
                              "invalid JSON: " + what));
   } catch (const nlohmann::json::exception& e) {
     // e.g. out_of_range for a number too large for a double; it carries no position.
     std::string what = e.what();
     const auto bracket = what.find("] ");
-    throw InputError(located(file, "", "invalid JSON: " + what.substr(bracket == std::string::npos ? 0 : bracket + 2)));
+    throw InputError(located(
+        file, "", "invalid JSON: " + what.substr(bracket == std::string::npos ? 0 : bracket + 2)));
   }
 }
 
-std::string dump_json(const nlohmann::json& document) { return document.dump(2) + "\n"; }
+std::string dump_json(const nlohmann::json& document) {
+  return document.dump(2) + "\n";
+}
 
-nlohmann::json to_json(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json to_json(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
 }  // namespace facetlab

@@ -1,6 +1,6 @@
 #pragma once
 
-// The truth of a rendered photo (CONTRACT "Render truth", docs/rendering.md): for every
+// The truth of a rendered photo (docs/formats.md "Render truth", docs/rendering.md): for every
 // exit beam its energy centroid in the image before speckle, noise and saturation, its
 // flux and where that flux went, its path and events; plus the rig, scene, sensor,
 // render options and seed that made the photo.
@@ -9,18 +9,18 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "calib/photo_renderer.h"
-#include "calib/rig.h"
-#include "calib/sensor_model.h"
 #include "forward/scene.h"
 #include "forward/trace_result.h"
+#include "render/photo_renderer.h"
+#include "render/sensor_model.h"
+#include "rig/rig.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
 
 inline constexpr const char* kRenderTruthFormat = "facetlab.render_truth/1";
 
 struct RenderRecord {
-  const Rig* rig = nullptr;
+  const rig::Rig* rig = nullptr;
   const forward::Scene* scene = nullptr;
   const forward::TraceResult* result = nullptr;
   const RenderedLight* light = nullptr;
@@ -37,4 +37,4 @@ nlohmann::json render_options_to_json(const RenderOptions& options, const std::s
 // renderer/tracer bug: std::out_of_range).
 nlohmann::json render_truth_to_json(const RenderRecord& record);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

@@ -1,7 +1,7 @@
 #pragma once
 
-// The renderer of issue 4: a forward simulation (forward::TraceResult) photographed by the
-// rig's camera, with the truth known (seed ch. 4.4, Fig. 4.4 bottom: the exit beams' spots
+// The photo renderer: a forward simulation (forward::TraceResult) photographed by the
+// rig's camera, with the truth known (thesis ch. 4.4, Fig. 4.4 bottom: the exit beams' spots
 // on the screen as the camera sees them).
 //
 // Each exit beam with a screen trace is drawn at its true projected shape: its cross-
@@ -20,11 +20,11 @@
 #include <optional>
 #include <vector>
 
-#include "calib/rig.h"
-#include "calib/sensor_model.h"
 #include "forward/trace_result.h"
+#include "render/sensor_model.h"
+#include "rig/rig.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
 
 struct RenderOptions {
   double blur_sigma_px = 1.5;     // screen scatter + defocus, Gaussian sigma in pixels
@@ -34,7 +34,7 @@ struct RenderOptions {
 };
 
 // Throws InputError ("render: FIELD: problem").
-void validate_render_options(const RenderOptions& options, const Camera& camera);
+void validate_render_options(const RenderOptions& options, const rig::Camera& camera);
 
 struct RenderedTrace {
   int exit_beam = -1;      // index in TraceResult::exit_beams
@@ -69,11 +69,11 @@ struct RenderedLight {
 };
 
 // The light of every trace in the image (no sensor effects).
-RenderedLight render_light(const Rig& rig, const forward::TraceResult& result,
+RenderedLight render_light(const rig::Rig& rig, const forward::TraceResult& result,
                            const RenderOptions& options);
 
 // 1 where the pixel's ray meets the screen outside the laser hole and mask != 0.
-cv::Mat visible_screen_mask(const Rig& rig, const cv::Mat& mask);
+cv::Mat visible_screen_mask(const rig::Rig& rig, const cv::Mat& mask);
 
 struct Photo {
   cv::Mat image;  // CV_8U or CV_16U
@@ -83,8 +83,8 @@ struct Photo {
 // render_light, then the sensor: electrons = flux x exposure x gain (x speckle) + ambient
 // on the visible screen, then electrons_to_image. Deterministic for a seed: one
 // std::mt19937_64 seeded with it draws the speckle first, then the noise.
-Photo render_photo(const Rig& rig, const forward::TraceResult& result, const RenderOptions& options,
-                   const SensorSettings& sensor, std::uint64_t seed);
+Photo render_photo(const rig::Rig& rig, const forward::TraceResult& result,
+                   const RenderOptions& options, const SensorSettings& sensor, std::uint64_t seed);
 
 // The sensor part of render_photo, for light rendered once.
 Photo photograph(RenderedLight light, const RenderOptions& options, const SensorSettings& sensor,
@@ -99,4 +99,4 @@ double exposure_for_peak(const RenderedLight& light, const SensorSettings& senso
 cv::Mat mean_electrons(const RenderedLight& light, const RenderOptions& options,
                        const SensorSettings& sensor, std::mt19937_64& rng);
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

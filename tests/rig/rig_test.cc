@@ -1,4 +1,4 @@
-#include "calib/rig.h"
+#include "rig/rig.h"
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
@@ -10,13 +10,13 @@
 #include <random>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
 #include "forward/scene_json.h"
+#include "rig/rig_json.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 namespace {
 
 std::string rig_path(const std::string& name) {
@@ -221,9 +221,9 @@ TEST(RigMapsTest, TemplatedProjectionIsTheDoubleOneBitForBit) {
       ++in_image;
       Eigen::Vector2d templated;
       ASSERT_TRUE(pixel_from_screen_point<double>(rig, *point, &templated));
-      Vector3<Jet3> point_jet;
+      Vec3<Jet3> point_jet;
       for (int a = 0; a < 3; ++a) point_jet[a] = Jet3((*point)[a], a);
-      Vector2<Jet3> jet;
+      Vec2<Jet3> jet;
       ASSERT_TRUE(pixel_from_screen_point(rig, point_jet, &jet));
       for (int a = 0; a < 2; ++a) {
         EXPECT_TRUE(same_bits(templated[a], (*pixel)[a]));
@@ -250,9 +250,9 @@ TEST(RigMapsTest, JetDirectionToPixelHasTheValueAndDerivativesOfTheDoubleMap) {
   // What the fit differentiates: exit direction -> pixel.
   const Rig rig = plane_rig();
   const Eigen::Vector3d d = Eigen::Vector3d(0.1, 0.25, 1).normalized();
-  Vector3<Jet3> d_jet;
+  Vec3<Jet3> d_jet;
   for (int a = 0; a < 3; ++a) d_jet[a] = Jet3(d[a], a);
-  Vector2<Jet3> pixel_jet;
+  Vec2<Jet3> pixel_jet;
   ASSERT_TRUE(pixel_from_direction(rig, d_jet, &pixel_jet));
   const Eigen::Vector2d pixel = *pixel_from_direction(rig, d);
   EXPECT_TRUE(same_bits(pixel_jet.x().a, pixel.x()));
@@ -540,4 +540,4 @@ TEST(RigYamlTest, IntrinsicsReadBackInOpenCV) {
 }
 
 }  // namespace
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

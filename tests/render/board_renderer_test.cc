@@ -1,4 +1,4 @@
-#include "calib/board_renderer.h"
+#include "render/board_renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,13 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "calib/rig_json.h"
-#include "forward/error.h"
+#include "rig/rig_json.h"
+#include "util/error.h"
 
-namespace facetlab::calib {
+namespace facetlab::render {
+
+using rig::read_rig_file;
+using rig::Rig;
 namespace {
 
 using Eigen::Vector2d;
@@ -191,4 +194,4 @@ TEST(BoardRendererTest, BadPlacementIsAnInputError) {
 }
 
 }  // namespace
-}  // namespace facetlab::calib
+}  // namespace facetlab::render

@@ -1,4 +1,4 @@
-#include "forward/markup_text.h"
+#include "util/markup_text.h"
 
 #include <algorithm>
 #include <cstddef>

@@ -1,4 +1,4 @@
-#include "inverse/report_html.h"
+#include "tools/report_html.h"
 
 #include <gtest/gtest.h>
 

@@ -1,15 +1,15 @@
-#include "calib/rig_json.h"
+#include "rig/rig_json.h"
 
 #include <Eigen/LU>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <sstream>
 
-#include "forward/atomic_file.h"
-#include "forward/error.h"
-#include "forward/json_access.h"
+#include "util/atomic_file.h"
+#include "util/error.h"
+#include "util/json_access.h"
 
-namespace facetlab::calib {
+namespace facetlab::rig {
 namespace {
 
 using nlohmann::json;
@@ -325,4 +325,4 @@ std::string intrinsics_to_opencv_yaml(const Rig& rig) {
   return intrinsics_to_opencv_yaml(rig.camera);
 }
 
-}  // namespace facetlab::calib
+}  // namespace facetlab::rig

@@ -1,0 +1,12 @@
+# Synthetic photographs of the experiment (traces through the lens, sensor noise) and of
+# calibration boards, each with its truth.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco)
+add_library(facetlab_render STATIC
+  board_renderer.cc
+  photo_renderer.cc
+  render_truth.cc
+  sensor_model.cc)
+target_include_directories(facetlab_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(facetlab_render SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(facetlab_render PUBLIC facetlab_rig facetlab_forward ${OpenCV_LIBS})
+facetlab_project_target(facetlab_render)
