@@ -3,19 +3,29 @@
 #include <cmath>
 
 namespace facetlab::rig {
+namespace {
+
+// A templated map's result as an optional: none where the map reports a miss.
+template <typename Value, typename Map>
+std::optional<Value> where_defined(Map map) {
+  Value value;
+  if (!map(&value)) return std::nullopt;
+  return value;
+}
+
+}  // namespace
 
 std::optional<Eigen::Vector2d> pixel_from_screen_point(const Rig& rig,
                                                        const Eigen::Vector3d& point_in_rig) {
-  Eigen::Vector2d pixel;
-  if (!pixel_from_screen_point<double>(rig, point_in_rig, &pixel)) return std::nullopt;
-  return pixel;
+  return where_defined<Eigen::Vector2d>([&](Eigen::Vector2d* pixel) {
+    return pixel_from_screen_point<double>(rig, point_in_rig, pixel);
+  });
 }
 
 std::optional<Eigen::Vector3d> screen_point_from_pixel(const Rig& rig,
                                                        const Eigen::Vector2d& pixel) {
-  Eigen::Vector3d point;
-  if (!screen_point_from_pixel<double>(rig, pixel, &point)) return std::nullopt;
-  return point;
+  return where_defined<Eigen::Vector3d>(
+      [&](Eigen::Vector3d* point) { return screen_point_from_pixel<double>(rig, pixel, point); });
 }
 
 Eigen::Vector3d direction_from_screen_point(const Rig& rig, const Eigen::Vector3d& point_in_rig) {
@@ -24,22 +34,22 @@ Eigen::Vector3d direction_from_screen_point(const Rig& rig, const Eigen::Vector3
 
 std::optional<Eigen::Vector3d> screen_point_from_direction(
     const Rig& rig, const Eigen::Vector3d& direction_in_rig) {
-  Eigen::Vector3d point;
-  if (!screen_point_from_direction<double>(rig, direction_in_rig, &point)) return std::nullopt;
-  return point;
+  return where_defined<Eigen::Vector3d>([&](Eigen::Vector3d* point) {
+    return screen_point_from_direction<double>(rig, direction_in_rig, point);
+  });
 }
 
 std::optional<Eigen::Vector2d> pixel_from_direction(const Rig& rig,
                                                     const Eigen::Vector3d& direction_in_rig) {
-  Eigen::Vector2d pixel;
-  if (!pixel_from_direction<double>(rig, direction_in_rig, &pixel)) return std::nullopt;
-  return pixel;
+  return where_defined<Eigen::Vector2d>([&](Eigen::Vector2d* pixel) {
+    return pixel_from_direction<double>(rig, direction_in_rig, pixel);
+  });
 }
 
 std::optional<Eigen::Vector3d> direction_from_pixel(const Rig& rig, const Eigen::Vector2d& pixel) {
-  Eigen::Vector3d direction;
-  if (!direction_from_pixel<double>(rig, pixel, &direction)) return std::nullopt;
-  return direction;
+  return where_defined<Eigen::Vector3d>([&](Eigen::Vector3d* direction) {
+    return direction_from_pixel<double>(rig, pixel, direction);
+  });
 }
 
 std::optional<Eigen::Vector3d> screen_hole_center_in_rig(const forward::Screen& screen) {

@@ -47,7 +47,8 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   tracer_test.cc)
 facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   camera_model_test.cc
-  rig_test.cc)
+  rig_json_test.cc
+  rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
   board_renderer_test.cc
   photo_renderer_test.cc)

@@ -12,6 +12,8 @@
 #include <random>
 #include <vector>
 
+#include "util/math.h"
+
 namespace facetlab::rig {
 namespace {
 
@@ -60,7 +62,7 @@ double fold_radius(const std::vector<double>& d) {
   return 10.0;
 }
 
-TEST(CameraModelTest, MatchesCvProjectPoints) {
+TEST(CameraModel, MatchesCvProjectPoints) {
   std::mt19937_64 random(11);
   std::uniform_real_distribution<double> lateral(-1.6, 1.6);
   std::uniform_real_distribution<double> depth(20.0, 800.0);
@@ -86,7 +88,7 @@ TEST(CameraModelTest, MatchesCvProjectPoints) {
   }
 }
 
-TEST(CameraModelTest, NoDistortionIsThePinholeClosedForm) {
+TEST(CameraModel, NoDistortionIsThePinholeClosedForm) {
   // u = fx X / Z + cx, v = fy Y / Z + cy.
   PinholeCamera<double> camera;
   camera.fx = 1200;
@@ -99,7 +101,7 @@ TEST(CameraModelTest, NoDistortionIsThePinholeClosedForm) {
   EXPECT_NEAR(pixel.y(), 1250 * -20.0 / 400 + 480.25, 1e-12);
 }
 
-TEST(CameraModelTest, PointsNotInFrontAreRejected) {
+TEST(CameraModel, PointsNotInFrontAreRejected) {
   const PinholeCamera<double> camera = camera_for(lenses()[1]);
   Eigen::Vector2d pixel(-7, -7);
   EXPECT_FALSE(project_to_pixel(camera, Eigen::Vector3d(1, 2, 0), &pixel));
@@ -110,7 +112,7 @@ TEST(CameraModelTest, PointsNotInFrontAreRejected) {
 
 using Jet3 = ceres::Jet<double, 3>;
 
-TEST(CameraModelTest, JetValueIsTheDoubleBitForBitAndDerivativesMatchDifferences) {
+TEST(CameraModel, JetValueIsTheDoubleBitForBitAndDerivativesMatchDifferences) {
   std::mt19937_64 random(5);
   std::uniform_real_distribution<double> lateral(-1.4, 1.4);
   for (const Lens& lens : lenses()) {
@@ -144,7 +146,7 @@ TEST(CameraModelTest, JetValueIsTheDoubleBitForBitAndDerivativesMatchDifferences
   }
 }
 
-TEST(CameraModelTest, DistortionJacobianMatchesAutomaticDifferentiation) {
+TEST(CameraModel, DistortionJacobianMatchesAutomaticDifferentiation) {
   using Jet2 = ceres::Jet<double, 2>;
   std::mt19937_64 random(3);
   for (const Lens& lens : lenses()) {
@@ -166,7 +168,7 @@ TEST(CameraModelTest, DistortionJacobianMatchesAutomaticDifferentiation) {
   }
 }
 
-TEST(CameraModelTest, UndistortionInvertsDistortionInsideTheFold) {
+TEST(CameraModel, UndistortionInvertsDistortionInsideTheFold) {
   std::mt19937_64 random(17);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (const Lens& lens : lenses()) {
@@ -178,7 +180,7 @@ TEST(CameraModelTest, UndistortionInvertsDistortionInsideTheFold) {
     for (int i = 0; i < 3000; ++i) {
       // Uniform over the disc, plus its rim on purpose.
       const double r = i < 100 ? lens.max_radius : lens.max_radius * std::sqrt(unit(random));
-      const double phi = 2 * M_PI * unit(random);
+      const double phi = 2 * kPi * unit(random);
       const Eigen::Vector2d xy(r * std::cos(phi), r * std::sin(phi));
       const Eigen::Vector2d pixel = pixel_from_normalised(camera, xy);
       Eigen::Vector2d recovered;
@@ -192,7 +194,7 @@ TEST(CameraModelTest, UndistortionInvertsDistortionInsideTheFold) {
   }
 }
 
-TEST(CameraModelTest, UndistortionFailsCleanlyBeyondTheFold) {
+TEST(CameraModel, UndistortionFailsCleanlyBeyondTheFold) {
   // k1 = -0.5 alone: r (1 - r^2 / 2) peaks at r = sqrt(2/3) with distorted radius
   // sqrt(2/3) * 2/3 = 0.5443; a distorted radius of 0.56 has no preimage.
   PinholeCamera<double> camera;
@@ -219,7 +221,7 @@ TEST(CameraModelTest, UndistortionFailsCleanlyBeyondTheFold) {
   EXPECT_NEAR(xy.y(), 0.0, 1e-12);
 }
 
-TEST(CameraModelTest, UndistortionJetDerivativesAreTheInverseJacobian) {
+TEST(CameraModel, UndistortionJetDerivativesAreTheInverseJacobian) {
   // Implicit function theorem: d(x, y)/d(u, v) = J^-1 diag(1/fx, 1/fy) at the preimage.
   using Jet2 = ceres::Jet<double, 2>;
   for (const Lens& lens : lenses()) {
@@ -241,7 +243,7 @@ TEST(CameraModelTest, UndistortionJetDerivativesAreTheInverseJacobian) {
 }
 
 // The radial map of k1 = -0.5 alone: slope 1 - 1.5 r^2, zero at r^2 = 2/3 (closed form).
-TEST(LensFoldTest, ProofOfNoFoldReachesTheClosedFormFold) {
+TEST(LensFold, ProofOfNoFoldReachesTheClosedFormFold) {
   std::array<double, kDistortionSlots> k{};
   k[0] = -0.5;
   EXPECT_TRUE(radial_slope_proven_positive(k, 0.0));
@@ -258,7 +260,7 @@ TEST(LensFoldTest, ProofOfNoFoldReachesTheClosedFormFold) {
   EXPECT_FALSE(radial_slope_proven_positive(pole, 1.1));
 }
 
-TEST(LensFoldTest, ProofNeverPassesAFoldTheBruteForceScanFinds) {
+TEST(LensFold, ProofNeverPassesAFoldTheBruteForceScanFinds) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> k1(-0.6, 0.1), k2(-0.1, 0.2), k3(-0.05, 0.05),
       k456(-0.1, 0.3), r2_max(0.0, 4.0);
@@ -282,7 +284,7 @@ TEST(LensFoldTest, ProofNeverPassesAFoldTheBruteForceScanFinds) {
   EXPECT_GT(clear_of_fold, 50);
 }
 
-TEST(LensFoldTest, InsideLensFoldAgreesWithTheScanForEachOfSeveralLenses) {
+TEST(LensFold, InsideLensFoldAgreesWithTheScanForEachOfSeveralLenses) {
   // More lenses than the per-thread memo holds, visited in turn, so remembered proofs are
   // evicted and looked up again; each answer must be the lens's own.
   std::mt19937 rng(11);
