@@ -12,6 +12,7 @@
 
 #include "rig/rig_json.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::render {
 
@@ -359,10 +360,10 @@ BoardPlacement board_facing_camera(const Rig& rig, const BoardSpec& spec,
   Vector3d x = rig.camera.rig_from_camera_rotation.col(0);
   x = (x - x.dot(toward_camera) * toward_camera).normalized();
   Vector3d y = (-toward_camera).cross(x);  // so that x, y, z = x cross y point away from the camera
-  const Eigen::AngleAxisd turn(turn_deg * M_PI / 180, toward_camera);
+  const Eigen::AngleAxisd turn(turn_deg * kPi / 180, toward_camera);
   x = turn * x;
   y = turn * y;
-  const Eigen::AngleAxisd tilt(tilt_deg * M_PI / 180, x);
+  const Eigen::AngleAxisd tilt(tilt_deg * kPi / 180, x);
   y = tilt * y;
   return centred_placement(spec, centre_in_rig, x, y.normalized());
 }

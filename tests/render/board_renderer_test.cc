@@ -67,7 +67,7 @@ std::vector<cv::Point2f> detect_chessboard(const cv::Mat& image, const BoardSpec
   return corners;
 }
 
-TEST(BoardRendererTest, ParsesTheContractsBoardSpecs) {
+TEST(BoardRenderer, ParsesTheContractsBoardSpecs) {
   const BoardSpec chess = parse_board_spec("chessboard:9x6:12.5");
   EXPECT_EQ(chess.kind, BoardSpec::Kind::kChessboard);
   EXPECT_EQ(chess.cols, 9);
@@ -88,7 +88,7 @@ TEST(BoardRendererTest, ParsesTheContractsBoardSpecs) {
   }
 }
 
-TEST(BoardRendererTest, ChessboardOnTheScreenIsFoundAtItsTrueCorners) {
+TEST(BoardRenderer, ChessboardOnTheScreenIsFoundAtItsTrueCorners) {
   // The lab camera (barrel distortion, 37 degree oblique view of the screen) sees a 9 x 6
   // chessboard of 12 mm squares printed on the screen. OpenCV's detector + cornerSubPix
   // on the noisy 8-bit photo must land within 0.1 px of the projected true corners.
@@ -108,7 +108,7 @@ TEST(BoardRendererTest, ChessboardOnTheScreenIsFoundAtItsTrueCorners) {
 
 // Release only: 92 s under the sanitizers; the board renderer and corner finder are
 // sanitized by the chessboard and ChArUco tests above.
-TEST(BoardRendererTestReleaseOnly, HandHeldChessboardAtTiltedPosesIsFoundAtItsTrueCorners) {
+TEST(BoardRendererReleaseOnly, HandHeldChessboardAtTiltedPosesIsFoundAtItsTrueCorners) {
   const Rig rig = plane_rig();
   const BoardSpec spec = parse_board_spec("chessboard:8x5:10");
   const Vector3d camera_centre = rig.camera.rig_from_camera_translation_mm;
@@ -130,7 +130,7 @@ TEST(BoardRendererTestReleaseOnly, HandHeldChessboardAtTiltedPosesIsFoundAtItsTr
 }
 
 // Release only: 32 s under the sanitizers, where the chessboard test runs the same renderer.
-TEST(BoardRendererTestReleaseOnly, CharucoBoardCornersAreFoundByIdAtTheirTrueCorners) {
+TEST(BoardRendererReleaseOnly, CharucoBoardCornersAreFoundByIdAtTheirTrueCorners) {
   const Rig rig = plane_rig();
   const BoardSpec spec = parse_board_spec("charuco:7x5:16:12:DICT_5X5_100");
   const BoardPlacement placement = board_on_screen(rig, spec);
@@ -182,7 +182,7 @@ TEST(BoardRendererTestReleaseOnly, CharucoBoardCornersAreFoundByIdAtTheirTrueCor
   EXPECT_LT(worst, 0.1);
 }
 
-TEST(BoardRendererTest, BadPlacementIsAnInputError) {
+TEST(BoardRenderer, BadPlacementIsAnInputError) {
   const Rig rig = plane_rig();
   const BoardSpec spec = parse_board_spec("chessboard:4x3:10");
   BoardPlacement placement;

@@ -17,6 +17,7 @@
 #include "render/sensor_model.h"
 #include "rig/rig_json.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::render {
 
@@ -109,7 +110,7 @@ Vector2d brute_force_centroid(const Rig& rig, const Vector3d& centre, double sid
   return sum / (kSteps * kSteps);
 }
 
-TEST(PhotoRendererTest, BlurredTraceCentroidMatchesTruthAndBruteForce) {
+TEST(PhotoRenderer, BlurredTraceCentroidMatchesTruthAndBruteForce) {
   const Rig rig = plane_rig();
   const Vector3d centre(12, 30, 120);
   for (double side_mm : {0.2, 2.0}) {
@@ -143,7 +144,7 @@ TEST(PhotoRendererTest, BlurredTraceCentroidMatchesTruthAndBruteForce) {
   }
 }
 
-TEST(PhotoRendererTest, NoiselessPhotoCentroidMatchesTruth) {
+TEST(PhotoRenderer, NoiselessPhotoCentroidMatchesTruth) {
   const Rig rig = plane_rig();
   const forward::TraceResult result = square_trace(Vector3d(-20, 10, 120), 1.0, 1e-5);
   RenderOptions options;
@@ -163,7 +164,7 @@ TEST(PhotoRendererTest, NoiselessPhotoCentroidMatchesTruth) {
   EXPECT_LT((image_centroid(signal) - *photo.light.traces[0].pixel).norm(), 0.01);
 }
 
-TEST(PhotoRendererTest, AutoExposurePutsThePeakAtTheAskedFractionOfTheWell) {
+TEST(PhotoRenderer, AutoExposurePutsThePeakAtTheAskedFractionOfTheWell) {
   // Exposure chosen for 0.5 of a 20000 e- well at 1 DN/e-, no noise, black 0: the
   // brightest pixel reads 10000 DN exactly (e = flux x exposure x gain by definition).
   const Rig rig = plane_rig();
@@ -180,7 +181,7 @@ TEST(PhotoRendererTest, AutoExposurePutsThePeakAtTheAskedFractionOfTheWell) {
   EXPECT_EQ(peak, 10000.0);
 }
 
-TEST(PhotoRendererTest, EnergyIsConservedInsideTheImage) {
+TEST(PhotoRenderer, EnergyIsConservedInsideTheImage) {
   const Rig rig = plane_rig();
   const double flux_w = 3e-5;
   for (double blur : {0.0, 1.5, 6.0}) {
@@ -197,7 +198,7 @@ TEST(PhotoRendererTest, EnergyIsConservedInsideTheImage) {
   }
 }
 
-TEST(PhotoRendererTest, CrossSectionCarriedAlongTheBeamMatchesItsScreenPolygon) {
+TEST(PhotoRenderer, CrossSectionCarriedAlongTheBeamMatchesItsScreenPolygon) {
   // A beam leaving obliquely: its square cross-section, carried along the direction onto
   // the plane, becomes a parallelogram; drawing either gives the same light (a parallel
   // projection onto a plane maps uniform irradiance to uniform irradiance).
@@ -224,7 +225,7 @@ TEST(PhotoRendererTest, CrossSectionCarriedAlongTheBeamMatchesItsScreenPolygon) 
   EXPECT_LT((*carried.traces[0].pixel - *on_screen.traces[0].pixel).norm(), 1e-3);
 }
 
-TEST(PhotoRendererTest, LightPastTheImageBorderIsReportedOutside) {
+TEST(PhotoRenderer, LightPastTheImageBorderIsReportedOutside) {
   // The square x in [13, 15] mm images to u in [192.36, 206.64], symmetric about the
   // image edge u = 199.5, with uniform density (affine map). A cell's energy at u goes to
   // the image in the share f(u) = clamp(200 - u, 0, 1) (bilinear weights of pixels 199
@@ -255,7 +256,7 @@ TEST(PhotoRendererTest, LightPastTheImageBorderIsReportedOutside) {
   EXPECT_NEAR(gone.traces[0].outside_w, 1e-4, 1e-18);
 }
 
-TEST(PhotoRendererTest, HugeTraceKeepsTheLightInTheImageAndCullsTheRest) {
+TEST(PhotoRenderer, HugeTraceKeepsTheLightInTheImageAndCullsTheRest) {
   // A 400 mm square over the pinhole rig's screen: the image sees x, y in [-14, 14] mm
   // (u = 99.5 + 7.14 x spans [-0.5, 199.5]), so 28^2 / 400^2 of the flux reaches it (an
   // affine map: uniform density). The point-mass cells err only across f's kinks along the
@@ -276,7 +277,7 @@ TEST(PhotoRendererTest, HugeTraceKeepsTheLightInTheImageAndCullsTheRest) {
   EXPECT_NEAR(light.flux_w.at<double>(50, 120) / (expected / 40000.0), 1.0, 0.01);
 }
 
-TEST(PhotoRendererTest, LightInTheHoleIsLostAndTheHoleIsDark) {
+TEST(PhotoRenderer, LightInTheHoleIsLostAndTheHoleIsDark) {
   // A 10 mm square over the 2 mm hole: the hole takes pi r^2 / 100 of the flux. Cells of
   // 0.5 px decide by their centroid, so the rim (90 px long) is resolved to ~0.25 px^2
   // per cell: a relative error of ~sqrt(180) x 0.1 / 640 px^2 = 0.2%.
@@ -288,7 +289,7 @@ TEST(PhotoRendererTest, LightInTheHoleIsLostAndTheHoleIsDark) {
   const RenderedLight light =
       render_light(rig, square_trace(Vector3d(0, 0, 120), 10.0, 1e-4), options);
   const RenderedTrace& trace = light.traces[0];
-  EXPECT_NEAR(trace.hole_w / (1e-4 * M_PI * 4.0 / 100.0), 1.0, 0.01);
+  EXPECT_NEAR(trace.hole_w / (1e-4 * kPi * 4.0 / 100.0), 1.0, 0.01);
   EXPECT_NEAR((trace.image_w + trace.hole_w) / 1e-4, 1.0, 1e-9);
   // The centroid is the hole's centre, which is not on the screen: not visible.
   EXPECT_LT((*trace.pixel - Vector2d(99.5, 99.5)).norm(), 0.05);
@@ -302,7 +303,7 @@ TEST(PhotoRendererTest, LightInTheHoleIsLostAndTheHoleIsDark) {
   EXPECT_EQ(light.screen_mask.at<std::uint8_t>(0, 0), 1);
 }
 
-TEST(PhotoRendererTest, MaskedPixelsAreDarkAndCounted) {
+TEST(PhotoRenderer, MaskedPixelsAreDarkAndCounted) {
   // Masking the pixels u <= 99 takes half of a square imaged symmetrically about 99.5, to
   // the same 0.0044 as the image border (same argument, with pixels 99 and 100).
   const Rig rig = pinhole_rig(0.0);
@@ -319,7 +320,7 @@ TEST(PhotoRendererTest, MaskedPixelsAreDarkAndCounted) {
   EXPECT_GT(light.flux_w.at<double>(100, 104), 0.0);
 }
 
-TEST(SensorModelTest, FlatExposureHasPoissonPlusReadNoiseStatistics) {
+TEST(SensorModel, FlatExposureHasPoissonPlusReadNoiseStatistics) {
   // Mean mu = 400 e-, read noise 5 e-, 1 DN per e-: mean DN = black + 400, variance
   // mu + 5^2 + 1/12 (rounding). Over N = 250000 pixels the sampling errors are
   // sqrt(425 / N) = 0.04 DN (mean) and 425 sqrt(2 / N) = 1.2 DN^2 (variance); allow 5x.
@@ -347,7 +348,7 @@ TEST(SensorModelTest, FlatExposureHasPoissonPlusReadNoiseStatistics) {
   EXPECT_EQ(hi, 500.0);
 }
 
-TEST(SensorModelTest, SaturationClipsAtTheFullWell) {
+TEST(SensorModel, SaturationClipsAtTheFullWell) {
   SensorSettings sensor;
   sensor.bits = 16;
   sensor.black_level_dn = 100;
@@ -374,7 +375,7 @@ TEST(SensorModelTest, SaturationClipsAtTheFullWell) {
   EXPECT_DOUBLE_EQ(effective_dn_per_e(sensor), 251.0 / 20000.0);
 }
 
-TEST(SensorModelTest, GammaEncodesAboveBlack) {
+TEST(SensorModel, GammaEncodesAboveBlack) {
   // Half the range above black with gamma 2.2 reads black + span x 0.5^(1/2.2).
   SensorSettings sensor;
   sensor.noise = false;
@@ -388,7 +389,7 @@ TEST(SensorModelTest, GammaEncodesAboveBlack) {
   EXPECT_EQ(image.at<std::uint16_t>(0, 0), std::round(65535 * std::pow(0.5, 1 / 2.2)));
 }
 
-TEST(SensorModelTest, SpeckleIsExponentialWithMeanOne) {
+TEST(SensorModel, SpeckleIsExponentialWithMeanOne) {
   // Fully developed speckle: intensity exponential, mean 1 and variance 1. With grain
   // 2 px there are ~1e6 / (4 pi 2^2) = 2e4 independent grains: the variance's sampling
   // error is sqrt(8 / 2e4) = 0.02; allow 0.1.
@@ -403,7 +404,7 @@ TEST(SensorModelTest, SpeckleIsExponentialWithMeanOne) {
   EXPECT_NEAR(above, std::exp(-3.0), 0.01);
 }
 
-TEST(SensorModelTest, BadSettingsAreInputErrors) {
+TEST(SensorModel, BadSettingsAreInputErrors) {
   SensorSettings sensor;
   sensor.bits = 12;
   EXPECT_THROW(validate_sensor(sensor), InputError);
@@ -420,7 +421,7 @@ TEST(SensorModelTest, BadSettingsAreInputErrors) {
 
 // Release only: three full renders, 22 s under the sanitizers, whose pass the other
 // renderer tests cover on the same code.
-TEST(PhotoRendererTestReleaseOnly, SameSeedSameBytesOtherSeedOtherNoise) {
+TEST(PhotoRendererReleaseOnly, SameSeedSameBytesOtherSeedOtherNoise) {
   const Rig rig = plane_rig();
   const forward::TraceResult result = square_trace(Vector3d(-20, 10, 120), 2.0, 1e-4);
   RenderOptions options;
@@ -438,7 +439,7 @@ TEST(PhotoRendererTestReleaseOnly, SameSeedSameBytesOtherSeedOtherNoise) {
 
 // Speed is measured in bench/render_bench.cc, not here. Release only: 69 s under the
 // sanitizers, whose pass the chaton's renderer tests cover on the same code.
-TEST(PhotoRendererTestReleaseOnly, RoundBrilliantAddsUp) {
+TEST(PhotoRendererReleaseOnly, RoundBrilliantAddsUp) {
   const Rig rig = plane_rig();
   const forward::Stone stone =
       forward::make_cut("round_brilliant", {}, *forward::named_material("crown_glass"));
