@@ -7,13 +7,19 @@ add_library(facetlab_cli STATIC
   cli.cc
   compare_command.cc
   detect_command.cc
+  file_names.cc
   fit_options.cc
+  fit_summary.cc
   manifest_csv.cc
+  plot_drawing.cc
   polar_plot.cc
   reconstruct_command.cc
   reconstruct_job.cc
   render_command.cc
+  report_format.cc
   report_html.cc
+  report_plots.cc
+  screen_plot.cc
   stone_command.cc
   trace_command.cc)
 target_include_directories(facetlab_cli PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,5 +1,6 @@
 #include "tools/batch_command.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <charconv>

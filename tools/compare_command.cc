@@ -1,5 +1,6 @@
 #include "tools/compare_command.h"
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
 #include <memory>

@@ -1,5 +1,6 @@
 #include "tools/detect_command.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "rig/rig_json.h"
+#include "tools/file_names.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
@@ -16,14 +18,6 @@
 
 namespace facetlab::cli {
 namespace {
-
-bool ends_with(const std::string& path, const std::string& suffix) {
-  if (path.size() < suffix.size()) return false;
-  std::string tail = path.substr(path.size() - suffix.size());
-  std::transform(tail.begin(), tail.end(), tail.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return tail == suffix;
-}
 
 struct DetectArguments {
   std::string photo, rig, out, overlay, mask;
@@ -35,7 +29,7 @@ struct DetectArguments {
 };
 
 void check_arguments(const DetectArguments& a) {
-  if (!a.overlay.empty() && !ends_with(a.overlay, ".png")) {
+  if (!a.overlay.empty() && !ends_with_ignoring_case(a.overlay, ".png")) {
     throw InputError(
         located(a.overlay, "", "--overlay writes PNG: the file name must end in .png"));
   }

@@ -1,5 +1,6 @@
 #include "tools/fit_options.h"
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <map>
 #include <string>
@@ -9,6 +10,11 @@
 namespace facetlab::cli {
 
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
+  // An option whose help shows its default value.
+  const auto defaulted = [command](const std::string& name, auto& variable,
+                                   const std::string& help) {
+    command->add_option(name, variable, help)->capture_default_str();
+  };
   // The names are stone_model_name's, the ones the fit's JSON writes.
   std::map<std::string, inverse::StoneModel> models;
   for (inverse::StoneModel model :
@@ -33,73 +39,51 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
           ""))
       ->type_name("facets|cut|cut+facets|tiers")
       ->default_str("facets");
-  command
-      ->add_option("--prior-normal-deg", o->prior.facet_normal_deg,
-                   "CAD tolerance of a facet's normal (one sigma, deg)")
-      ->capture_default_str();
-  command
-      ->add_option("--prior-distance-mm", o->prior.facet_distance_mm,
-                   "CAD tolerance of a facet's distance (one sigma, mm)")
-      ->capture_default_str();
-  command
-      ->add_option("--prior-tilt-deg", o->prior.seat_tilt_deg,
-                   "Tolerance of the stone's rotation on its seat (one sigma, deg)")
-      ->capture_default_str();
-  command
-      ->add_option("--prior-offset-mm", o->prior.seat_offset_mm,
-                   "Tolerance of the stone's position on its seat (one sigma, mm)")
-      ->capture_default_str();
-  command
-      ->add_option("--prior-laser-deg", o->prior.laser_tilt_deg,
-                   "Also fit the laser's direction, per photo, with this tolerance of its tilt "
-                   "(one sigma, deg, each of two axes across the beam; 0: the rig's laser as "
-                   "it is)")
-      ->capture_default_str();
-  command->add_flag("!--no-distances", o->fit_distances,
-                    "Hold facet distances at the CAD (fit normals and the seat only)");
-  command
-      ->add_option("--flux-sigma-decades", o->flux_sigma_decades,
-                   "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
-                   "(0: centroids only; docs/reconstruction.md)")
-      ->capture_default_str();
-  command
-      ->add_option("--flux-distance-sigma-mm", o->flux_distance_sigma_mm,
-                   "How well distances are known when a beam's flux is matched (mm): a sliver "
-                   "whose flux the distances move steeply is judged leniently (0: every beam "
-                   "as strictly as the bulk; docs/reconstruction.md)")
-      ->capture_default_str();
-  command->add_option("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most")
-      ->capture_default_str();
-  command
-      ->add_option("--max-depth", o->trace_limits.max_depth,
-                   "Tracer: interactions followed per beam")
-      ->capture_default_str();
-  command
-      ->add_option("--min-flux-rel", o->trace_limits.min_flux_rel,
-                   "Tracer: beams below this fraction of the laser's flux are dropped")
-      ->capture_default_str();
-  command
-      ->add_option("--min-predicted-flux-rel", o->min_predicted_flux_rel,
-                   "Predicted traces dimmer than this fraction of the brightest are not matched")
-      ->capture_default_str();
-  command
-      ->add_option("--final-gate-px", o->gate_schedule_px.back(),
-                   "Matching gate of the last rounds (px)")
-      ->capture_default_str();
-  command
-      ->add_option("--max-solver-iterations", o->max_solver_iterations,
-                   "Ceres iterations per fit at most")
-      ->capture_default_str();
-  command->add_option("--gamma", d->gamma, "Photo linearisation: linear = (code/full)^gamma")
-      ->capture_default_str();
-  command->add_option("--min-snr", d->min_snr, "Detection: matched-filter SNR a trace must reach")
-      ->capture_default_str();
+  defaulted("--prior-normal-deg", o->prior.facet_normal_deg,
+            "CAD tolerance of a facet's normal (one sigma, deg)");
+  defaulted("--prior-distance-mm", o->prior.facet_distance_mm,
+            "CAD tolerance of a facet's distance (one sigma, mm)");
+  defaulted("--prior-tilt-deg", o->prior.seat_tilt_deg,
+            "Tolerance of the stone's rotation on its seat (one sigma, deg)");
+  defaulted("--prior-offset-mm", o->prior.seat_offset_mm,
+            "Tolerance of the stone's position on its seat (one sigma, mm)");
+  defaulted("--prior-laser-deg", o->prior.laser_tilt_deg,
+            "Also fit the laser's direction, per photo, with this tolerance of its tilt "
+            "(one sigma, deg, each of two axes across the beam; 0: the rig's laser as "
+            "it is)");
+  // A callback rather than a negated flag ("!--no-distances"), whose help would read
+  // "--no-distances{false}".
+  command->add_flag_callback(
+      "--no-distances", [o] { o->fit_distances = false; },
+      "Hold facet distances at the CAD (fit normals and the seat only)");
+  defaulted("--flux-sigma-decades", o->flux_sigma_decades,
+            "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
+            "(0: centroids only; docs/reconstruction.md)");
+  defaulted("--flux-distance-sigma-mm", o->flux_distance_sigma_mm,
+            "How well distances are known when a beam's flux is matched (mm): a sliver "
+            "whose flux the distances move steeply is judged leniently (0: every beam "
+            "as strictly as the bulk; docs/reconstruction.md)");
+  defaulted("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most");
+  defaulted("--max-depth", o->trace_limits.max_depth, "Tracer: interactions followed per beam");
+  defaulted("--min-flux-rel", o->trace_limits.min_flux_rel,
+            "Tracer: beams below this fraction of the laser's flux are dropped");
+  defaulted("--min-predicted-flux-rel", o->min_predicted_flux_rel,
+            "Predicted traces dimmer than this fraction of the brightest are not matched");
+  defaulted("--final-gate-px", o->gate_schedule_px.back(), "Matching gate of the last rounds (px)");
+  defaulted("--max-solver-iterations", o->max_solver_iterations,
+            "Ceres iterations per fit at most");
+  defaulted("--gamma", d->gamma, "Photo linearisation: linear = (code/full)^gamma");
+  defaulted("--min-snr", d->min_snr, "Detection: matched-filter SNR a trace must reach");
 }
 
 void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSettings& d) {
   auto positive = [](double value, const char* flag) {
     if (!(value > 0) || !std::isfinite(value))
       throw InputError(located(flag, std::to_string(value), "must be a finite number > 0"));
+  };
+  auto non_negative = [](double value, const char* flag) {
+    if (!(value >= 0) || !std::isfinite(value))
+      throw InputError(std::string(flag) + ": must be a finite number >= 0");
   };
   positive(o.prior.facet_normal_deg, "--prior-normal-deg");
   positive(o.prior.facet_distance_mm, "--prior-distance-mm");
@@ -110,12 +94,9 @@ void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSett
   positive(o.gate_schedule_px.back(), "--final-gate-px");
   positive(d.gamma, "--gamma");
   positive(d.min_snr, "--min-snr");
-  if (!(o.prior.laser_tilt_deg >= 0) || !std::isfinite(o.prior.laser_tilt_deg))
-    throw InputError("--prior-laser-deg: must be a finite number >= 0");
-  if (!(o.flux_sigma_decades >= 0) || !std::isfinite(o.flux_sigma_decades))
-    throw InputError("--flux-sigma-decades: must be a finite number >= 0");
-  if (!(o.flux_distance_sigma_mm >= 0) || !std::isfinite(o.flux_distance_sigma_mm))
-    throw InputError("--flux-distance-sigma-mm: must be a finite number >= 0");
+  non_negative(o.prior.laser_tilt_deg, "--prior-laser-deg");
+  non_negative(o.flux_sigma_decades, "--flux-sigma-decades");
+  non_negative(o.flux_distance_sigma_mm, "--flux-distance-sigma-mm");
   if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
   if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
   if (o.coarse_passes < 0) throw InputError("--coarse-passes: must be >= 0");

@@ -2,9 +2,8 @@
 
 // The fit's knobs as CLI options, shared by `facetlab reconstruct` and `facetlab batch`.
 
-#include <CLI/CLI.hpp>
-
 #include "inverse/reconstruct.h"
+#include "tools/cli_fwd.h"
 #include "tools/reconstruct_job.h"
 
 namespace facetlab::cli {

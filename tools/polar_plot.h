@@ -1,5 +1,8 @@
 #pragma once
 
+// The plots of a forward trace: the polar plot of the exit directions (tools/polar_plot.cc)
+// and the plot of the traces on the screen (tools/screen_plot.cc).
+
 #include <Eigen/Core>
 #include <string>
 

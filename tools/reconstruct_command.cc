@@ -1,5 +1,6 @@
 #include "tools/reconstruct_command.h"
 
+#include <CLI/CLI.hpp>
 #include <iostream>
 #include <memory>
 #include <string>

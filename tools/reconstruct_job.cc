@@ -8,22 +8,17 @@
 #include "inverse/cut_model.h"
 #include "inverse/fit_json.h"
 #include "rig/rig_json.h"
+#include "tools/file_names.h"
+#include "tools/fit_summary.h"
 #include "tools/report_html.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
+#include "util/math.h"
 #include "vision/detect_photo.h"
 
 namespace facetlab::cli {
 namespace {
-
-bool has_json_extension(const std::string& path) {
-  if (path.size() < 5) return false;
-  std::string tail = path.substr(path.size() - 5);
-  std::transform(tail.begin(), tail.end(), tail.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return tail == ".json";
-}
 
 std::string default_title(const ReconstructJob& job) {
   std::string title = "facetlab reconstruct: " + job.stone + " from";
@@ -77,7 +72,7 @@ std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path
       const JsonPlace protrusions = t["protrusions"];
       protrusions.require_array();
       for (std::size_t k = 0; k < protrusions.size(); ++k)
-        trace.protrusion_angles_rad.push_back(protrusions[k]["angle_deg"].number() * M_PI / 180.0);
+        trace.protrusion_angles_rad.push_back(protrusions[k]["angle_deg"].number() * kPi / 180.0);
     }
     out.push_back(trace);
   }
@@ -97,7 +92,7 @@ ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
     observation.name = photo.path;
     observation.rig = rig::read_rig_file(photo.rig);
     observation.turn_deg = photo.turn_deg;
-    observation.detected = has_json_extension(photo.path)
+    observation.detected = ends_with_ignoring_case(photo.path, ".json")
                                ? read_detections_file(photo.path)
                                : detect_in_photo(photo.path, observation.rig, job.detection);
     if (job.options.progress)

@@ -1,5 +1,6 @@
 #include "tools/render_command.h"
 
+#include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <algorithm>
 #include <cctype>
@@ -17,6 +18,7 @@
 #include "render/photo_renderer.h"
 #include "render/render_truth.h"
 #include "rig/rig_json.h"
+#include "tools/file_names.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
@@ -39,25 +41,23 @@ struct RenderArguments {
   render::SensorSettings sensor;
 };
 
-bool ends_with(const std::string& path, const std::string& tail) {
-  if (path.size() < tail.size()) return false;
-  std::string end = path.substr(path.size() - tail.size());
-  std::transform(end.begin(), end.end(), end.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return end == tail;
+// The photo options both render commands take: --out, --bits and --noise.
+void check_photo_arguments(const std::string& out_path, const render::SensorSettings& sensor,
+                           const std::string& noise) {
+  if (!ends_with_ignoring_case(out_path, ".png")) {
+    throw InputError(located(out_path, "", "--out writes PNG: the file name must end in .png"));
+  }
+  if (sensor.bits != 8 && sensor.bits != 16) {
+    throw InputError(located("--bits", std::to_string(sensor.bits), "must be 8 or 16"));
+  }
+  if (noise != "on" && noise != "off") {
+    throw InputError(located("--noise", noise, "must be on or off"));
+  }
 }
 
 // Checked before tracing, so that no work is wasted on arguments that cannot succeed.
 void check_arguments(const RenderArguments& a) {
-  if (!ends_with(a.out_path, ".png")) {
-    throw InputError(located(a.out_path, "", "--out writes PNG: the file name must end in .png"));
-  }
-  if (a.sensor.bits != 8 && a.sensor.bits != 16) {
-    throw InputError(located("--bits", std::to_string(a.sensor.bits), "must be 8 or 16"));
-  }
-  if (a.noise != "on" && a.noise != "off") {
-    throw InputError(located("--noise", a.noise, "must be on or off"));
-  }
+  check_photo_arguments(a.out_path, a.sensor, a.noise);
   if (!(a.peak_fraction >= 0 && a.peak_fraction <= 100)) {
     throw InputError(located("--auto-exposure", std::to_string(a.peak_fraction),
                              "must be a fraction of the full well in (0, 100]"));
@@ -139,15 +139,7 @@ struct BoardArguments {
 
 void run_render_board(const BoardArguments& arguments) {
   BoardArguments a = arguments;
-  if (!ends_with(a.out_path, ".png")) {
-    throw InputError(located(a.out_path, "", "--out writes PNG: the file name must end in .png"));
-  }
-  if (a.sensor.bits != 8 && a.sensor.bits != 16) {
-    throw InputError(located("--bits", std::to_string(a.sensor.bits), "must be 8 or 16"));
-  }
-  if (a.noise != "on" && a.noise != "off") {
-    throw InputError(located("--noise", a.noise, "must be on or off"));
-  }
+  check_photo_arguments(a.out_path, a.sensor, a.noise);
   if (!a.pose.empty() && a.pose.size() != 5) {
     throw InputError(located("--pose", "", "expected 5 numbers: X Y Z TILT_DEG TURN_DEG"));
   }
@@ -189,7 +181,8 @@ void add_render_board(CLI::App& app) {
                    "Hand-held board: centre X Y Z (mm, rig frame), tilt and turn (deg); "
                    "default: printed on the plane screen")
       ->expected(5);
-  board->add_option("--seed", a->seed, "Seed of the noise")->capture_default_str();
+  board->add_option("--seed", a->seed, "Start of the random noise: the same number, the same photo")
+      ->capture_default_str();
   board->add_option("--bits", a->sensor.bits, "PNG bit depth: 8 or 16")->capture_default_str();
   board->add_option("--noise", a->noise, "Shot and read noise: on or off")->capture_default_str();
   board->add_option("--blur-px", a->render.blur_sigma_px, "Lens blur, Gaussian sigma in px")
@@ -217,7 +210,9 @@ void add_render_command(CLI::App& app) {
       ->required();
   render->add_option("--scene", a->scene_path,
                      "Scene JSON (facetlab.scene/1); default: the rig's laser, screen and pose");
-  render->add_option("--seed", a->seed, "Seed of the speckle and noise (std::mt19937_64)")
+  render
+      ->add_option("--seed", a->seed,
+                   "Start of the random speckle and noise: the same number, the same photo")
       ->capture_default_str();
   render->add_option("--girdle-diameter-mm", a->girdle_diameter_mm,
                      "Real size for a GemCad design, mm (default 10)");

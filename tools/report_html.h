@@ -1,7 +1,7 @@
 #pragma once
 
-// What `facetlab reconstruct` shows a person: a one-file HTML report (--report) and a few
-// lines for stdout.
+// What `facetlab reconstruct` shows a person in a browser: a one-file HTML report (--report).
+// tools/fit_summary.h gives the few lines for stdout.
 
 #include <string>
 
@@ -34,12 +34,5 @@ double overlay_residual_magnification(double rms_px, double image_size_px);
 // All text (title, facet and parameter names, log lines) is escaped; bytes that are not
 // valid UTF-8 become U+FFFD. Non-finite numbers print as an en dash and are not drawn.
 std::string reconstruct_report_html(const ReconstructResult& result, const std::string& title);
-
-// Three to six plain ASCII lines, each ending in '\n', for the CLI's stdout: RMS CAD ->
-// fitted and the matched/unmatched counts; rounds, iterations, time and how many parameters
-// the photos determined; with the cut model its values, and with the laser's tilt fitted
-// every photo's tilt; the facet with the largest normal deviation and the one with the
-// largest distance deviation (each with its sigma), or "no facet deviations".
-std::string format_fit_summary(const ReconstructResult& result);
 
 }  // namespace facetlab::inverse

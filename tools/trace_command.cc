@@ -1,5 +1,6 @@
 #include "tools/trace_command.h"
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include "forward/stone_file.h"
 #include "forward/trace_json.h"
 #include "forward/tracer.h"
+#include "tools/file_names.h"
 #include "tools/polar_plot.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -20,17 +22,9 @@
 namespace facetlab::cli {
 namespace {
 
-bool ends_with_png(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string tail = path.substr(path.size() - 4);
-  std::transform(tail.begin(), tail.end(), tail.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  return tail == ".png";
-}
-
 // Checked before tracing, so that a long trace is not wasted on an output that cannot be written.
 void require_png(const std::string& option, const std::string& path) {
-  if (!path.empty() && !ends_with_png(path)) {
+  if (!path.empty() && !ends_with_ignoring_case(path, ".png")) {
     throw InputError(located(path, "", option + " writes PNG: the file name must end in .png"));
   }
 }

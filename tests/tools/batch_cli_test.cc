@@ -21,6 +21,7 @@
 #include "tests/inverse/fit_fixtures.h"
 #include "tests/tools/run_cli.h"
 #include "tools/manifest_csv.h"
+#include "util/math.h"
 
 namespace {
 
@@ -51,7 +52,8 @@ std::string detections_json(unsigned seed, double turn_deg) {
   facetlab::forward::StonePose pose = rig.stone_pose;
   pose.rig_from_stone_rotation =
       pose.rig_from_stone_rotation *
-      Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::AngleAxisd(turn_deg * facetlab::kPi / 180.0, Eigen::Vector3d::UnitZ())
+          .toRotationMatrix();
   const testing_fit::SyntheticPhoto photo =
       testing_fit::synthetic_photo(truth, pose, rig, 0.1, 0.0, 0.0, seed);
   nlohmann::json traces = nlohmann::json::array();
@@ -181,8 +183,10 @@ TEST_F(BatchReleaseOnly, SummaryRowsFollowTheManifestAndMatchTheFittedFiles) {
       const facetlab::rig::Rig rig = testing_fit::lab_rig();
       const Eigen::Matrix3d turned =
           rig.stone_pose.rig_from_stone_rotation *
-          Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      const double off_deg = Eigen::AngleAxisd(fitted_r * turned.transpose()).angle() * 180 / M_PI;
+          Eigen::AngleAxisd(20.0 * facetlab::kPi / 180.0, Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
+      const double off_deg =
+          Eigen::AngleAxisd(fitted_r * turned.transpose()).angle() * 180 / facetlab::kPi;
       EXPECT_LT(off_deg, 1.0);
     }
   }

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "tools/fit_summary.h"
+
 namespace facetlab::inverse {
 namespace {
 

@@ -1,8 +1,8 @@
-// Runs `trace` through CLI11 in-process (the lead registers it in tools/cli.cc; until then
-// the facetlab binary does not know it) and checks outputs and input errors.
+// Runs `trace` through CLI11 in-process and checks outputs and input errors.
 #include "tools/trace_command.h"
 
 #include <gtest/gtest.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <filesystem>
