@@ -75,6 +75,7 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
   batch_cli_test.cc
   cli_test.cc
   file_names_test.cc
+  fit_summary_test.cc
   manifest_csv_test.cc
   polar_plot_test.cc
   reconstruct_command_test.cc
