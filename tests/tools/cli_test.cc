@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/tools/run_cli.h"
+#include "tests/tools/scratch_dir.h"
 
 #include <sys/wait.h>
 #include <algorithm>
@@ -18,21 +19,12 @@ namespace fs = std::filesystem;
 using facetlab::test::CliRun;
 using facetlab::test::facetlab;
 
-class Cli : public ::testing::Test {
+class Cli : public facetlab::test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("facetlab_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  Cli() : ScratchDirTest("facetlab_cli_") {}
   void write(const std::string& name, const std::string& text) const {
     std::ofstream(path(name)) << text;
   }
-  fs::path dir_;
 };
 
 const std::string kDesign = std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc";

@@ -8,7 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tests/tools/scratch_dir.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::cli {
 namespace {
@@ -18,18 +20,9 @@ using forward::ExitBeam;
 using forward::Screen;
 using forward::TraceResult;
 
-constexpr double kPi = 3.14159265358979323846;
-
-class PolarPlot : public ::testing::Test {
+class PolarPlot : public facetlab::test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("facetlab_polar_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  PolarPlot() : ScratchDirTest("facetlab_polar_") {}
 
   cv::Mat polar(const TraceResult& result) {
     const std::string path = (dir_ / "polar.png").string();
@@ -41,7 +34,6 @@ class PolarPlot : public ::testing::Test {
     write_screen_plot_png(result, screen, path);
     return cv::imread(path, cv::IMREAD_GRAYSCALE);
   }
-  fs::path dir_;
 };
 
 ExitBeam beam(const Eigen::Vector3d& direction, double flux_w, double area_mm2) {

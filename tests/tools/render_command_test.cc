@@ -17,6 +17,7 @@
 #include "forward/scene_json.h"
 #include "rig/rig.h"
 #include "rig/rig_json.h"
+#include "tests/tools/scratch_dir.h"
 
 namespace {
 
@@ -51,14 +52,11 @@ void write_small_rig(const std::string& from, const std::string& to) {
   facetlab::rig::write_rig_file(to, rig);
 }
 
-class RenderCli : public ::testing::Test {
+class RenderCli : public facetlab::test::ScratchDirTest {
  protected:
+  RenderCli() : ScratchDirTest("facetlab_render_") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("facetlab_render_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     plane_rig_ = path("plane_rig.json");
     sphere_rig_ = path("sphere_rig.json");
     write_small_rig(kPlaneRig, plane_rig_);
@@ -67,13 +65,10 @@ class RenderCli : public ::testing::Test {
     const CliRun made = facetlab("stone make chaton --out " + stone_);
     ASSERT_EQ(made.exit_code, 0) << made.out;
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
   std::string render(const std::string& name, const std::string& extra) const {
     return "render --stone " + stone_ + " --rig " + plane_rig_ + " --out " + path(name + ".png") +
            " --truth " + path(name + ".json") + " " + extra;
   }
-  fs::path dir_;
   std::string stone_;
   std::string plane_rig_;
   std::string sphere_rig_;

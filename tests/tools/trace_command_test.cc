@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
+#include "tests/tools/scratch_dir.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 
@@ -19,14 +20,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TraceCommand : public ::testing::Test {
+class TraceCommand : public facetlab::test::ScratchDirTest {
  protected:
+  TraceCommand() : ScratchDirTest("facetlab_trace_") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("facetlab_trace_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     // The thesis ch. 7.4 prism: hypotenuse z = h/2 (h = 10 / sqrt 2), legs at 45 deg, n = 1.5.
     std::ofstream(path("prism.json")) << R"({
       "format": "facetlab.stone/1",
@@ -39,8 +37,6 @@ class TraceCommand : public ::testing::Test {
         {"name": "end_b", "normal": [0, 1, 0], "distance": 5}
       ]})";
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
 
   void run(std::vector<std::string> arguments) {
     CLI::App app{"test"};
@@ -49,7 +45,6 @@ class TraceCommand : public ::testing::Test {
     std::reverse(arguments.begin(), arguments.end());  // CLI11 takes them reversed
     app.parse(arguments);
   }
-  fs::path dir_;
 };
 
 const std::string kPrismScene =
