@@ -50,7 +50,7 @@ struct DetectOptions {
   // Gaussians; the others are shared out by symmetric templates and measured by moments.
   double blend_fit_saddle_fraction = 0.3;
   // The moment window reaches this far beyond the trace's pixels above a fifth of its peak
-  // (the blurred edge of a polygonal trace; trace_detector.cc, moments_radius).
+  // (the blurred edge of a polygonal trace; spot_moments.cc, moments_radius).
   double window_margin_px = 2.0;
   cv::Mat mask;                     // CV_8U, image size; non-zero pixels are ignored
   std::optional<PixelCircle> hole;  // the laser hole, ignored
