@@ -5,119 +5,145 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
+#include "util/union_find.h"
 #include "vision/segmentation.h"
 
 namespace facetlab::vision::detail {
 namespace {
 
-struct Region {
-  int parent = 0;
-  double peak = 0;
-  cv::Point peak_pixel;
+// A region's brightest pixel: the one it started from.
+struct Peak {
+  double value = 0;
+  cv::Point pixel;
 };
 
-int find_root(std::vector<Region>& regions, int r) {
-  while (regions[static_cast<std::size_t>(r)].parent != r) {
-    auto& node = regions[static_cast<std::size_t>(r)];
-    node.parent = regions[static_cast<std::size_t>(node.parent)].parent;
-    r = node.parent;
-  }
-  return r;
+// Two regions that met at a pixel of `value` without merging.
+struct Saddle {
+  int a, b;
+  double value;
+};
+
+// The flood's result: the regions as disjoint sets (a region merged into a brighter one
+// is attached to it), each region's peak (indexed like the sets), the saddles, and the
+// region each pixel joined.
+struct Flood {
+  UnionFind regions;
+  std::vector<Peak> peaks;
+  std::vector<Saddle> saddles;
+  std::vector<int> pixel_region;
+};
+
+// The residual in `box` grown by a margin and clipped to the image, smoothed by a Gaussian
+// of sigma_px: it keeps most of the dip between two touching spots while cutting the pixel
+// noise (0.7 px maximises dip / noise for spots of sigma 1.5-2 px 2.5 sigma apart: 3.6
+// against 2.8 unsmoothed at peak SNR 100). *outer gets the patch's rectangle.
+cv::Mat smoothed_patch(const cv::Mat& residual, cv::Rect box, double sigma_px, cv::Rect* outer) {
+  const int margin = 3;
+  *outer = (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
+           cv::Rect(cv::Point(0, 0), residual.size());
+  int kernel_size = 0;
+  smoothing_noise_factor(sigma_px, &kernel_size);
+  cv::Mat smooth;
+  cv::GaussianBlur(residual(*outer), smooth, cv::Size(kernel_size, kernel_size), sigma_px, sigma_px,
+                   cv::BORDER_REPLICATE);
+  return smooth;
 }
 
-}  // namespace
+// The distinct roots of the regions that own the 8 neighbours of p (`owner` covers `box`);
+// returns their count.
+int neighbour_roots(const cv::Mat& owner, cv::Point p, cv::Rect box, UnionFind& regions,
+                    int roots[8]) {
+  int root_count = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (dx == 0 && dy == 0) continue;
+      const cv::Point q(p.x - box.x + dx, p.y - box.y + dy);
+      if (q.x < 0 || q.y < 0 || q.x >= box.width || q.y >= box.height) continue;
+      const int o = owner.at<int>(q);
+      if (o < 0) continue;
+      const int root = regions.find(o);
+      if (std::find(roots, roots + root_count, root) == roots + root_count) {
+        roots[root_count++] = root;
+      }
+    }
+  }
+  return root_count;
+}
 
-// Pixels of one component, split into traces. Pixels are visited from bright to faint; a
-// pixel touching two regions is a saddle, and the fainter region survives as its own
-// trace only if its peak stands significantly above the saddle (else it is noise on the
-// other's flank, or a dent in a flat top, and merges).
-// *saddle_fraction gets, per trace, its highest saddle with another trace over its peak
-// (0 when alone): how much the traces overlap.
-std::vector<std::vector<cv::Point>> split_component(const Planes& planes,
-                                                    const std::vector<cv::Point>& pixels,
-                                                    cv::Rect box, const DetectOptions& options,
-                                                    std::vector<double>* saddle_fraction) {
-  // The flooding runs on a lightly smoothed copy: it keeps most of the dip between two
-  // touching spots while cutting the pixel noise (0.7 px maximises dip / noise for spots
-  // of sigma 1.5-2 px 2.5 sigma apart: 3.6 against 2.8 unsmoothed at peak SNR 100).
-  const int margin = 3;
-  const cv::Rect outer = (box + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
-                         cv::Rect(cv::Point(0, 0), planes.residual->size());
+// Pixels are visited from bright to faint (by `value`, the smoothed residual). A pixel
+// touching no region starts one; a pixel touching several joins the brightest, and each
+// fainter one survives as its own region only if its peak stands significantly above this
+// saddle (else it is noise on the other's flank, or a dent in a flat top, and merges).
+template <typename Value>
+Flood flood(const Planes& planes, const std::vector<cv::Point>& pixels, cv::Rect box,
+            const DetectOptions& options, Value value) {
   int kernel_size = 0;
   const double sigma_factor =
       smoothing_noise_factor(options.split_smoothing_sigma_px, &kernel_size);
   const double variance_factor = sigma_factor * sigma_factor;
-  cv::Mat smooth;
-  cv::GaussianBlur((*planes.residual)(outer), smooth, cv::Size(kernel_size, kernel_size),
-                   options.split_smoothing_sigma_px, options.split_smoothing_sigma_px,
-                   cv::BORDER_REPLICATE);
   std::vector<std::size_t> order(pixels.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  auto value = [&](const cv::Point& p) { return smooth.at<float>(p.y - outer.y, p.x - outer.x); };
   std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return value(pixels[a]) > value(pixels[b]); });
   cv::Mat owner(box.size(), CV_32S, cv::Scalar(-1));
-  std::vector<Region> regions;
-  struct Saddle {
-    int a, b;
-    double value;
+  Flood out;
+  out.pixel_region.assign(pixels.size(), -1);
+  auto peak = [&](int region) -> const Peak& {
+    return out.peaks[static_cast<std::size_t>(region)];
   };
-  std::vector<Saddle> saddles;
-  std::vector<int> pixel_region(pixels.size(), -1);
   for (std::size_t k : order) {
     const cv::Point p = pixels[k];
     const double x = value(p);
     int roots[8];
-    int root_count = 0;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        if (dx == 0 && dy == 0) continue;
-        const cv::Point q(p.x - box.x + dx, p.y - box.y + dy);
-        if (q.x < 0 || q.y < 0 || q.x >= box.width || q.y >= box.height) continue;
-        const int o = owner.at<int>(q);
-        if (o < 0) continue;
-        const int root = find_root(regions, o);
-        if (std::find(roots, roots + root_count, root) == roots + root_count) {
-          roots[root_count++] = root;
-        }
-      }
-    }
+    const int root_count = neighbour_roots(owner, p, box, out.regions, roots);
     int mine = 0;
     if (root_count == 0) {
-      mine = static_cast<int>(regions.size());
-      regions.push_back({mine, x, p});
+      mine = out.regions.add();
+      out.peaks.push_back({x, p});
     } else {
       mine = roots[0];
       for (int i = 1; i < root_count; ++i) {
-        if (regions[static_cast<std::size_t>(roots[i])].peak >
-            regions[static_cast<std::size_t>(mine)].peak) {
-          mine = roots[i];
-        }
+        if (peak(roots[i]).value > peak(mine).value) mine = roots[i];
       }
       for (int i = 0; i < root_count; ++i) {
         const int other = roots[i];
         if (other == mine) continue;
-        const Region& o = regions[static_cast<std::size_t>(other)];
-        const double dip = o.peak - x;
-        const double noise = std::sqrt(
-            variance_factor * (variance_at(planes, o.peak_pixel.x, o.peak_pixel.y, o.peak) +
-                               variance_at(planes, p.x, p.y, x)));
+        const Peak& o = peak(other);
+        const double dip = o.value - x;
+        const double noise =
+            std::sqrt(variance_factor * (variance_at(planes, o.pixel.x, o.pixel.y, o.value) +
+                                         variance_at(planes, p.x, p.y, x)));
         const bool significant =
-            dip > options.split_sigma * noise && dip > options.split_fraction * o.peak;
+            dip > options.split_sigma * noise && dip > options.split_fraction * o.value;
         if (!significant) {
-          regions[static_cast<std::size_t>(other)].parent = mine;
+          out.regions.attach(other, mine);
         } else {
-          saddles.push_back({mine, other, x});
+          out.saddles.push_back({mine, other, x});
         }
       }
     }
     owner.at<int>(p.y - box.y, p.x - box.x) = mine;
-    pixel_region[k] = mine;
+    out.pixel_region[k] = mine;
   }
-  std::vector<int> slot(regions.size(), -1);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::vector<cv::Point>> split_component(const Planes& planes,
+                                                    const std::vector<cv::Point>& pixels,
+                                                    cv::Rect box, const DetectOptions& options,
+                                                    std::vector<double>* saddle_fraction) {
+  cv::Rect outer;
+  const cv::Mat smooth =
+      smoothed_patch(*planes.residual, box, options.split_smoothing_sigma_px, &outer);
+  auto value = [&](const cv::Point& p) { return smooth.at<float>(p.y - outer.y, p.x - outer.x); };
+  Flood f = flood(planes, pixels, box, options, value);
+  // One trace per surviving region, in the order of the pixels.
+  std::vector<int> slot(static_cast<std::size_t>(f.regions.size()), -1);
   std::vector<std::vector<cv::Point>> out;
   for (std::size_t k = 0; k < pixels.size(); ++k) {
-    const auto root = static_cast<std::size_t>(find_root(regions, pixel_region[k]));
+    const auto root = static_cast<std::size_t>(f.regions.find(f.pixel_region[k]));
     if (slot[root] < 0) {
       slot[root] = static_cast<int>(out.size());
       out.emplace_back();
@@ -125,12 +151,12 @@ std::vector<std::vector<cv::Point>> split_component(const Planes& planes,
     out[static_cast<std::size_t>(slot[root])].push_back(pixels[k]);
   }
   saddle_fraction->assign(out.size(), 0.0);
-  for (const Saddle& saddle : saddles) {
-    const int a = find_root(regions, saddle.a), b = find_root(regions, saddle.b);
+  for (const Saddle& saddle : f.saddles) {
+    const int a = f.regions.find(saddle.a), b = f.regions.find(saddle.b);
     if (a == b) continue;
     for (int r : {a, b}) {
       const auto k = static_cast<std::size_t>(slot[static_cast<std::size_t>(r)]);
-      const double peak = regions[static_cast<std::size_t>(r)].peak;
+      const double peak = f.peaks[static_cast<std::size_t>(r)].value;
       if (peak > 0) (*saddle_fraction)[k] = std::max((*saddle_fraction)[k], saddle.value / peak);
     }
   }
