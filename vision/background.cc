@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::vision {
 namespace {
@@ -39,7 +40,7 @@ void validate_linearisation(const Linearisation& linearisation, std::size_t code
 // Variance of a unit Gaussian truncated at +-c, for un-biasing a clipped standard
 // deviation: 1 - 2 c phi(c) / (2 Phi(c) - 1).
 double truncated_variance(double c) {
-  const double phi = std::exp(-0.5 * c * c) / std::sqrt(2.0 * M_PI);
+  const double phi = std::exp(-0.5 * c * c) / std::sqrt(2.0 * kPi);
   const double mass = std::erf(c / std::sqrt(2.0));
   return mass > 0 ? 1.0 - 2.0 * c * phi / mass : 1.0;
 }
@@ -49,12 +50,6 @@ struct CellStatistics {
   double level = 0;
   double noise = 0;
 };
-
-double median_of(std::vector<float>& samples) {
-  const auto middle = samples.begin() + static_cast<std::ptrdiff_t>(samples.size() / 2);
-  std::nth_element(samples.begin(), middle, samples.end());
-  return *middle;
-}
 
 // Sigma clipping: first around the median with a MAD scale (robust to a trace taking up
 // to half the cell), then around the clipped mean with the clipped standard deviation
@@ -71,9 +66,9 @@ CellStatistics clipped_statistics(std::vector<float>& samples, const BackgroundO
   std::vector<float> start;
   start.reserve(samples.size() / step + 1);
   for (std::size_t i = 0; i < samples.size(); i += step) start.push_back(samples[i]);
-  double centre = median_of(start);
+  double centre = upper_median_in_place(start);
   for (float& x : start) x = static_cast<float>(std::fabs(x - centre));
-  double scale = 1.4826 * median_of(start);
+  double scale = 1.4826 * upper_median_in_place(start);
   const double truncation = std::sqrt(truncated_variance(options.clip_sigma));
   double mean = centre, std_dev = 0;
   for (int iteration = 0; iteration < std::max(1, options.clip_iterations); ++iteration) {
@@ -207,7 +202,7 @@ cv::Mat grid_map(const Background& background, const cv::Mat& grid) {
 double grid_median(const cv::Mat& grid) {
   std::vector<float> values(grid.begin<float>(), grid.end<float>());
   if (values.empty()) return 0;
-  return median_of(values);
+  return upper_median_in_place(values);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::vision {
 namespace {
@@ -76,7 +77,7 @@ std::optional<PixelCircle> hole_in_pixels(const rig::Rig& rig) {
   if (!centre_px) return std::nullopt;
   double radius_px = 0;
   for (int k = 0; k < 36; ++k) {
-    const double a = 2 * M_PI * k / 36;
+    const double a = 2 * kPi * k / 36;
     const auto rim = rig::pixel_from_screen_point(
         rig, Eigen::Vector3d(*centre + radius_mm * (std::cos(a) * e1 + std::sin(a) * e2)));
     if (!rim) return std::nullopt;

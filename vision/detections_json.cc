@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::vision {
 namespace {
 
@@ -40,7 +42,7 @@ nlohmann::json trace_json(const Trace& t, const std::vector<Protrusion>& protrus
       direction && direction->allFinite() ? vector_json(*direction) : nlohmann::json(nullptr);
   nlohmann::json list = nlohmann::json::array();
   for (const auto& p : protrusions) {
-    list.push_back({{"angle_deg", p.angle_rad * 180.0 / M_PI},
+    list.push_back({{"angle_deg", p.angle_rad * 180.0 / kPi},
                     {"strength", p.strength},
                     {"snr", p.snr},
                     {"flux", p.flux}});

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::vision::detail {
 namespace {
 
@@ -136,7 +138,7 @@ bool fit_saturated(const Planes& planes, const TraceImage& image, const RegionSu
   }
   if (count == 0) return false;
   const double u0 = su / count, v0 = sv / count;
-  const double plateau_radius = std::sqrt(count / M_PI);
+  const double plateau_radius = std::sqrt(count / kPi);
   // Fit radius: the plateau plus a flank wide enough for the slope, within the trace's
   // extent (farther out a polygon's flank is no Gaussian's).
   double extent = 0;

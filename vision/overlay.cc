@@ -5,6 +5,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "util/math.h"
+
 namespace facetlab::vision {
 namespace {
 
@@ -81,7 +83,7 @@ cv::Mat draw_overlay(const DetectionResult& result,
     const Trace& t = result.traces[i];
     const cv::Scalar colour = t.saturated ? kSaturatedColour : kTraceColour;
     const double radius =
-        std::max(4.0, 3.0 * t.size_sigma_px + (t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0));
+        std::max(4.0, 3.0 * t.size_sigma_px + (t.saturated ? std::sqrt(t.saturated_px / kPi) : 0));
     const cv::Point centre(cvRound(t.u * 16), cvRound(t.v * 16));
     cv::circle(image, centre, cvRound(radius * 16), colour, line_px, cv::LINE_AA, 4);
     cv::putText(image, std::to_string(t.id),

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::vision {
 namespace {
 
@@ -55,27 +57,20 @@ Shape shape_of(const Trace& t) {
 double reach_rho(const Trace& t) {
   const double sigma = std::max(0.8, t.size_sigma_px);
   const double sigmas = std::max(4.0, std::sqrt(2.0 * std::log(std::max(1.0, t.peak_snr))));
-  const double plateau = t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0.0;
+  const double plateau = t.saturated ? std::sqrt(t.saturated_px / kPi) : 0.0;
   return plateau + sigmas * sigma + 2.0;
 }
 
 double wrap_angle(double a) {
-  while (a > M_PI) a -= 2 * M_PI;
-  while (a <= -M_PI) a += 2 * M_PI;
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
   return a;
 }
 
 // Radius of the disc a trace occupies: its core and, when saturated, the plateau.
 double disc_radius(const Trace& t, double sigmas) {
-  const double plateau = t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0.0;
+  const double plateau = t.saturated ? std::sqrt(t.saturated_px / kPi) : 0.0;
   return plateau + sigmas * std::max(0.8, t.size_sigma_px);
-}
-
-double median_in_place(std::vector<double>& v) {
-  if (v.empty()) return 0;
-  const auto middle = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), middle, v.end());
-  return *middle;
 }
 
 // Pixel box holding rho <= radius around a trace, clipped to the image.
@@ -116,7 +111,7 @@ double core_edge_radius(const DetectionResult& result, const cv::Mat& saturated,
   for (int r = static_cast<int>(start); r < rings; ++r) {
     auto& values = ring_values[static_cast<std::size_t>(r)];
     if (values.empty()) continue;
-    if (median_in_place(values) < 1.5 * noise) return std::max(start, static_cast<double>(r));
+    if (upper_median_in_place(values) < 1.5 * noise) return std::max(start, static_cast<double>(r));
   }
   return limit;
 }
@@ -170,8 +165,8 @@ std::vector<AnnulusPixel> annulus_remainder(const DetectionResult& result, const
   }
   std::vector<double> ring_median(static_cast<std::size_t>(rings));
   for (int r = 0; r < rings; ++r) {
-    ring_median[static_cast<std::size_t>(r)] =
-        median_in_place(ring_values[static_cast<std::size_t>(r)]);
+    auto& values = ring_values[static_cast<std::size_t>(r)];
+    ring_median[static_cast<std::size_t>(r)] = values.empty() ? 0.0 : upper_median_in_place(values);
   }
   for (auto& p : pixels) p.remainder -= ring_median[static_cast<std::size_t>(p.ring)];
   return pixels;
@@ -260,7 +255,7 @@ double outer_significance(const std::vector<AnnulusPixel>& pixels, double angle,
 std::vector<Protrusion> protrusions_of(const DetectionResult& result, const cv::Mat& saturated,
                                        std::size_t index, const ProtrusionOptions& options) {
   const Trace& t = result.traces[index];
-  const double plateau = t.saturated ? std::sqrt(t.saturated_px / M_PI) : 0.0;
+  const double plateau = t.saturated ? std::sqrt(t.saturated_px / kPi) : 0.0;
   const double start = std::max(options.min_inner_radius_px, plateau + 1.0);
   const Shape shape = shape_of(t);
   const double inner = core_edge_radius(result, saturated, t, shape, start,
@@ -268,11 +263,11 @@ std::vector<Protrusion> protrusions_of(const DetectionResult& result, const cv::
   const double outer = inner + options.annulus_width_px;
   const auto pixels = annulus_remainder(result, saturated, index, shape, inner, outer);
   const int bins = std::max(12, options.angle_bins);
-  const double bin_width = 2 * M_PI / bins;
+  const double bin_width = 2 * kPi / bins;
   std::vector<double> sum(static_cast<std::size_t>(bins), 0.0),
       var(static_cast<std::size_t>(bins), 0.0);
   for (const auto& p : pixels) {
-    const int b = static_cast<int>(std::floor((p.angle + M_PI) / bin_width)) % bins;
+    const int b = static_cast<int>(std::floor((p.angle + kPi) / bin_width)) % bins;
     sum[static_cast<std::size_t>(b)] += p.remainder;
     var[static_cast<std::size_t>(b)] += p.variance;
   }
@@ -312,7 +307,7 @@ std::vector<Protrusion> protrusions_of(const DetectionResult& result, const cv::
     const double zr = z[static_cast<std::size_t>((b + 1) % bins)];
     const double curvature = zl - 2 * zc + zr;
     const double offset = curvature < 0 ? 0.5 * (zl - zr) / curvature : 0.0;
-    const double first_guess = -M_PI + (b + 0.5 + offset) * bin_width;
+    const double first_guess = -kPi + (b + 0.5 + offset) * bin_width;
     Protrusion p;
     double variance = 0;
     p.angle_rad = refine_direction(pixels, first_guess, inner, outer, options.strip_half_width_px,

@@ -20,6 +20,7 @@
 
 #include <vector>
 
+#include "util/math.h"
 #include "vision/trace_detector.h"
 
 namespace facetlab::vision {
@@ -36,7 +37,7 @@ struct ProtrusionOptions {
   double min_snr = 5.0;
   // ... and this in the outer two thirds of the annulus: a streak leaves the trace.
   double min_outer_snr = 3.0;
-  double min_separation_rad = 20.0 * M_PI / 180.0;
+  double min_separation_rad = 20.0 * kPi / 180.0;
   double annulus_width_px = 15.0;
   double core_sigmas = 3.0;  // the annulus starts this many size sigmas out ...
   double min_inner_radius_px = 3.0;

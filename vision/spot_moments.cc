@@ -4,6 +4,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "util/math.h"
+
 namespace facetlab::vision::detail {
 namespace {
 
@@ -42,7 +44,7 @@ RegionSummary summarise(const Planes& planes, const std::vector<cv::Point>& pixe
     if (r > 0.5 * s.peak) ++half;
     if (r > fifth) s.fifth_max_extent_px = std::max(s.fifth_max_extent_px, d);
   }
-  s.size_sigma_px = std::sqrt(std::max(1, half) / (M_PI * kTwoLn2));
+  s.size_sigma_px = std::sqrt(std::max(1, half) / (kPi * kTwoLn2));
   return s;
 }
 

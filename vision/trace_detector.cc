@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <utility>
 
+#include "util/math.h"
 #include "vision/component_split.h"
 #include "vision/deblend.h"
 #include "vision/detector_planes.h"
@@ -48,9 +49,7 @@ Background refine_background(const LinearImage& image, const cv::Mat& flags,
   correction.level_grid += first.level_grid;
   std::vector<float> levels(correction.level_grid.begin<float>(),
                             correction.level_grid.end<float>());
-  std::nth_element(levels.begin(), levels.begin() + static_cast<std::ptrdiff_t>(levels.size() / 2),
-                   levels.end());
-  correction.median_level = levels[levels.size() / 2];
+  correction.median_level = upper_median_in_place(levels);
   return correction;
 }
 
