@@ -52,9 +52,15 @@ facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
   board_renderer_test.cc
   photo_renderer_test.cc)
 facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
+  background_test.cc
+  component_split_test.cc
+  deblend_test.cc
   detect_photo_test.cc
+  gaussian_fit_test.cc
   protrusions_test.cc
   rendered_photo_test.cc
+  segmentation_test.cc
+  spot_moments_test.cc
   trace_detector_test.cc)
 facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   beam_path_test.cc

@@ -52,7 +52,7 @@ std::string message_of(const DetectPhotoRequest& request, const rig::Rig& rig) {
   return "";
 }
 
-TEST(VisionDetectPhoto, JsonCarriesContractKeysAndRigMaps) {
+TEST(DetectPhoto, JsonCarriesContractKeysAndRigMaps) {
   testing::Camera c;
   c.width = 320;
   c.height = 240;
@@ -91,7 +91,7 @@ TEST(VisionDetectPhoto, JsonCarriesContractKeysAndRigMaps) {
   EXPECT_EQ(overlay.size(), stored.size());
 }
 
-TEST(VisionDetectPhoto, MaskedRegionIgnored) {
+TEST(DetectPhoto, MaskedRegionIgnored) {
   testing::Camera c;
   c.width = 320;
   c.height = 240;
@@ -142,7 +142,7 @@ TEST(VisionDetectPhoto, MaskedRegionIgnored) {
                            static_cast<int>(std::lround(hole.v)), orange));
 }
 
-TEST(VisionDetectPhoto, BadPhotosGiveOneLineMessages) {
+TEST(DetectPhoto, BadPhotosGiveOneLineMessages) {
   const rig::Rig rig = test_rig(64, 48);
   DetectPhotoRequest garbage;
   garbage.photo_bytes = "not a png";
@@ -174,7 +174,7 @@ TEST(VisionDetectPhoto, BadPhotosGiveOneLineMessages) {
 }
 
 // Pure noise is a valid photo with no traces: a warning, not an error.
-TEST(VisionDetectPhoto, NoTracesIsAWarning) {
+TEST(DetectPhoto, NoTracesIsAWarning) {
   testing::Camera c;
   c.width = 160;
   c.height = 120;

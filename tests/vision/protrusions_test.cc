@@ -49,7 +49,7 @@ const Trace* nearest(const DetectionResult& result, double u, double v, std::siz
 // Saturated spots (as in thesis Fig. 8.1) with one to three faint streaks each (peak 8 x the
 // background noise on their axis, falling off over 12 px, sigma 1.2 px across), with other
 // spots 25-30 px away: every streak found within 3 degrees, no extra ones.
-TEST(VisionProtrusions, DirectionsWithinThreeDegrees) {
+TEST(Protrusions, DirectionsWithinThreeDegrees) {
   Camera c;
   c.width = c.height = 512;
   const double noise = testing::background_noise_e(c);
@@ -107,7 +107,7 @@ TEST(VisionProtrusions, DirectionsWithinThreeDegrees) {
 
 // Strength: the streak's flux in the annulus over the trace's flux grows with the streak;
 // a spot with no streak has none.
-TEST(VisionProtrusions, StrengthScalesWithStreak) {
+TEST(Protrusions, StrengthScalesWithStreak) {
   Camera c;
   c.width = c.height = 160;
   const double noise = testing::background_noise_e(c);

@@ -266,7 +266,7 @@ const Outcome& without_speckle() {
 // bias < 0.1 px, recall >= 99 % above peak SNR 10, false detections <= 1 %. The counts
 // guard against a photo that would test nothing (the chaton throws ~490 visible traces,
 // dozens of each kind).
-TEST(VisionRenderedPhoto, ChatonCentroidsRecallAndFalseDetections) {
+TEST(RenderedPhoto, ChatonCentroidsRecallAndFalseDetections) {
   const Evaluation& e = without_speckle().evaluation;
   ASSERT_GE(e.unsaturated_n, 20);
   ASSERT_GE(e.saturated_n, 10);
@@ -283,7 +283,7 @@ TEST(VisionRenderedPhoto, ChatonCentroidsRecallAndFalseDetections) {
 // Every bin's RMS must stay within 3x the detector's own predicted sigma_px: the
 // polygonal shapes add no error the noise model does not explain. Release only: 48 s under
 // the sanitizers, where ChatonCentroidsRecallAndFalseDetections runs the same detection.
-TEST(VisionRenderedPhotoReleaseOnly, CentroidErrorVersusSnrTable) {
+TEST(RenderedPhotoReleaseOnly, CentroidErrorVersusSnrTable) {
   const Outcome& o = without_speckle();
   const auto& traces = o.detected.detections.traces;
   struct Bin {
@@ -336,7 +336,7 @@ TEST(VisionRenderedPhotoReleaseOnly, CentroidErrorVersusSnrTable) {
 // any reported protrusion is the detector mistaking a trace's own elongated, polygonal or
 // blurred shape, or a neighbour, for a streak. Release only: 47 s under the sanitizers,
 // where ChatonCentroidsRecallAndFalseDetections runs the same detection.
-TEST(VisionRenderedPhotoReleaseOnly, NoProtrusionsOnChaton) {
+TEST(RenderedPhotoReleaseOnly, NoProtrusionsOnChaton) {
   const Outcome& o = without_speckle();
   for (std::size_t i = 0; i < o.detected.protrusions.size(); ++i) {
     for (const auto& p : o.detected.protrusions[i]) {
@@ -371,7 +371,7 @@ Eigen::Vector2d weighted_centroid(const cv::Mat& light, const cv::Mat& factor) {
 // truth. What is left (docs/detection.md: ~0.25 px) is the moment window cutting a lumpy
 // trace's grains, which the noise-limited window rule does not foresee. Release only: 45 s
 // under the sanitizers; the speckle renderer is sanitized by the photo renderer's tests.
-TEST(VisionRenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
+TEST(RenderedPhotoReleaseOnly, SpeckleMovesTheEnergyCentroid) {
   const Scene& scene = chaton_scene();
   Scene speckled = scene;
   speckled.sensor.speckle_grain_px = 1.0;

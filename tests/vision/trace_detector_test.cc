@@ -6,52 +6,16 @@
 #include <cstdio>
 #include <random>
 
-#include "tests/vision/synthetic_photo.h"
-#include "util/error.h"
+#include "tests/vision/synthetic_detection.h"
 
 namespace facetlab::vision {
 namespace {
 
 using testing::Camera;
+using testing::detect;
+using testing::lattice_spots;
+using testing::match;
 using testing::Spot;
-
-struct Match {
-  const Trace* trace = nullptr;
-  double distance = 1e300;
-};
-
-// Nearest detection to each truth spot (brute force).
-std::vector<Match> match(const std::vector<Spot>& spots, const DetectionResult& result) {
-  std::vector<Match> out(spots.size());
-  for (std::size_t i = 0; i < spots.size(); ++i) {
-    for (const auto& t : result.traces) {
-      const double d = std::hypot(t.u - spots[i].u, t.v - spots[i].v);
-      if (d < out[i].distance) out[i] = {&t, d};
-    }
-  }
-  return out;
-}
-
-// Spots on a regular lattice with random sub-pixel offsets, `spacing` px apart.
-std::vector<Spot> lattice_spots(const Camera& c, int spacing, double flux_e, double sigma_px,
-                                std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> offset(-0.5, 0.5);
-  std::vector<Spot> spots;
-  for (int y = spacing / 2; y + spacing / 2 <= c.height; y += spacing) {
-    for (int x = spacing / 2; x + spacing / 2 <= c.width; x += spacing) {
-      spots.push_back({x + offset(rng), y + offset(rng), flux_e, sigma_px});
-    }
-  }
-  return spots;
-}
-
-DetectionResult detect(const Camera& c, const cv::Mat& stored, DetectOptions options = {}) {
-  Linearisation linearisation;
-  linearisation.gamma = c.gamma;
-  if (options.gain_e_per_dn == 0) options.gain_e_per_dn = c.gain_e_per_dn;
-  return detect_traces(linearise(stored, linearisation, "synthetic"), options);
-}
 
 struct Accuracy {
   double rms_px = 0;         // per axis
@@ -92,7 +56,7 @@ Accuracy centroid_accuracy(const Camera& c, double peak_snr, double sigma_px, st
 // Well exposed (peak SNR 50 and 100, sigma 1.5 px): the detection target is < 0.05 px RMS. The
 // predicted sigma_px must agree with the scatter (within 25 %: 250 spots give the RMS to
 // about +-5 %).
-TEST(VisionTraceDetector, CentroidErrorWellExposed) {
+TEST(TraceDetector, CentroidErrorWellExposed) {
   Camera c;
   c.width = c.height = 512;
   for (double snr : {50.0, 100.0}) {
@@ -107,7 +71,7 @@ TEST(VisionTraceDetector, CentroidErrorWellExposed) {
 
 // The error-vs-SNR table of docs/detection.md (printed; each row also checks that the
 // predicted sigma tracks the scatter, and the error falls as 1/SNR to within a factor 2).
-TEST(VisionTraceDetector, CentroidErrorVersusSnrTable) {
+TEST(TraceDetector, CentroidErrorVersusSnrTable) {
   Camera c;
   std::printf("| peak SNR | found / 256 | RMS error per axis (px) | predicted sigma_px |\n");
   double previous = 0;
@@ -123,39 +87,8 @@ TEST(VisionTraceDetector, CentroidErrorVersusSnrTable) {
     previous = a.rms_px;
   }
 }
-
-// Peak 5x full well: the core clips, the Gaussian fit on the flank must stay within
-// 0.1 px of the truth (mean bias over 64 spots) and each centre within 0.2 px.
-TEST(VisionTraceDetector, SaturatedSpotsCentroidBias) {
-  Camera c;
-  c.width = c.height = 256;
-  const double full_well_e = 65535 * c.gain_e_per_dn;
-  Spot unit{0, 0, 1.0, 1.5};
-  const auto spots = lattice_spots(c, 32, 5 * full_well_e / testing::peak_e(unit), 1.5, 5);
-  const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, spots), 6);
-  const auto result = detect(c, stored);
-  const auto matches = match(spots, result);
-  double bias_u = 0, bias_v = 0, flux_ratio = 0;
-  for (std::size_t i = 0; i < spots.size(); ++i) {
-    ASSERT_LT(matches[i].distance, 0.2) << i;
-    EXPECT_TRUE(matches[i].trace->saturated);
-    EXPECT_EQ(matches[i].trace->method, CentroidMethod::kGaussianFit);
-    bias_u += matches[i].trace->u - spots[i].u;
-    bias_v += matches[i].trace->v - spots[i].v;
-    flux_ratio += matches[i].trace->flux / (spots[i].flux_e / c.gain_e_per_dn);
-  }
-  bias_u /= spots.size();
-  bias_v /= spots.size();
-  flux_ratio /= spots.size();
-  std::printf("saturated: bias (%.4f, %.4f) px, flux ratio %.4f\n", bias_u, bias_v, flux_ratio);
-  EXPECT_LT(std::hypot(bias_u, bias_v), 0.1);
-  // The model fills the clipped core: flux within 5 % (a Gaussian truth, a Gaussian model).
-  EXPECT_NEAR(flux_ratio, 1.0, 0.05);
-  EXPECT_EQ(result.traces.size(), spots.size());
-}
-
 // 500 spots with peak SNR 10..30 at random places over 2048 x 1024: recall >= 99 %.
-TEST(VisionTraceDetector, RecallAboveSnr10) {
+TEST(TraceDetector, RecallAboveSnr10) {
   Camera c;
   c.width = 2048;
   c.height = 1024;
@@ -184,30 +117,11 @@ TEST(VisionTraceDetector, RecallAboveSnr10) {
   EXPECT_LE(result.traces.size(), spots.size() + 5);
 }
 
-// Pure noise, 2048 x 2048 (4.2 Mpx) with a gradient: no more false detections than 1 % of
-// the 500 traces a photo of this size holds, i.e. <= 5.
-TEST(VisionTraceDetector, FalseDetectionsOnPureNoise) {
-  Camera c;
-  c.width = c.height = 2048;
-  c.gradient_e_per_px = 0.02;
-  c.vignetting = 0.3;
-  const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, {}), 9);
-  const auto result = detect(c, stored);
-  std::printf("false detections on 4.2 Mpx of noise: %zu\n", result.traces.size());
-  EXPECT_LE(result.traces.size(), 5u);
-  // The background follows the glow: residual median ~ 0 over the image.
-  cv::Mat sample;
-  result.residual(cv::Rect(0, 0, 2048, 2048)).copyTo(sample);
-  std::vector<float> v(sample.begin<float>(), sample.end<float>());
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  EXPECT_NEAR(v[v.size() / 2], 0.0, 0.1 * testing::background_noise_e(c));
-}
-
 // Two equal spots 2.5 sigma apart (sigma 2 px): at peak SNR 300 always two traces (10
 // noise draws x 3 orientations), each centre within 0.1 px and flux within 5 %. At SNR
 // 100 the dip (12 % of the peak) is only ~3.6 noise sigmas after the 0.7 px smoothing, so
 // the split is a coin toss near the 3-sigma threshold: the rate is printed (docs).
-TEST(VisionTraceDetector, TouchingSpotsSeparated) {
+TEST(TraceDetector, TouchingSpotsSeparated) {
   Camera c;
   c.width = c.height = 128;
   for (double snr : {100.0, 300.0}) {
@@ -242,7 +156,7 @@ TEST(VisionTraceDetector, TouchingSpotsSeparated) {
 
 // One spot of relative flux 10^4 (saturated) and faint ones of relative flux 1 (peak SNR
 // about 15), one of them 40 px from the bright one: all found, each alone.
-TEST(VisionTraceDetector, WideDynamicRange) {
+TEST(TraceDetector, WideDynamicRange) {
   Camera c;
   c.width = c.height = 256;
   const double faint = 15 * testing::background_noise_e(c) / testing::peak_e({0, 0, 1.0, 1.5});
@@ -262,7 +176,7 @@ TEST(VisionTraceDetector, WideDynamicRange) {
 
 // 8-bit with gamma 2.2 (an sRGB-like JPEG-less photo): linearised, spots of peak SNR ~50
 // are found and centred to < 0.1 px RMS.
-TEST(VisionTraceDetector, EightBitGammaInput) {
+TEST(TraceDetector, EightBitGammaInput) {
   Camera c;
   c.width = c.height = 256;
   c.bits = 8;
@@ -275,62 +189,6 @@ TEST(VisionTraceDetector, EightBitGammaInput) {
               a.mean_sigma_px);
   EXPECT_EQ(a.found, 64);
   EXPECT_LT(a.rms_px, 0.1);
-}
-
-// Linearisation round trip: code -> linear -> code for gamma 2.2 and for a response
-// curve, and the saturation flag at 98 % of the top code.
-TEST(VisionBackground, LinearisationRoundTrip) {
-  Linearisation gamma;
-  gamma.gamma = 2.2;
-  for (double code : {0.0, 1.0, 17.0, 128.0, 254.0, 255.0}) {
-    const double linear = linear_from_code(code, 255, gamma);
-    EXPECT_NEAR(linear, 255 * std::pow(code / 255, 2.2), 1e-9);
-    EXPECT_NEAR(code_from_linear(linear, 255, gamma), code, 1e-9);
-  }
-  Linearisation curve;
-  for (int i = 0; i < 256; ++i) curve.response_curve.push_back(i * i / 10.0);
-  for (double code : {0.0, 3.5, 100.0, 255.0}) {
-    EXPECT_NEAR(code_from_linear(linear_from_code(code, 255, curve), 255, curve), code, 1e-9);
-  }
-  cv::Mat image = (cv::Mat_<uchar>(1, 4) << 0, 100, 249, 250);  // 0.98 x 255 = 249.9
-  const LinearImage linear = linearise(image, gamma, "x");
-  EXPECT_NEAR(linear.values.at<float>(0, 1), 255 * std::pow(100 / 255.0, 2.2), 1e-3);
-  EXPECT_EQ(linear.saturated.at<uchar>(0, 2), 0);
-  EXPECT_EQ(linear.saturated.at<uchar>(0, 3), 255);
-  curve.response_curve.pop_back();
-  EXPECT_THROW(linearise(image, curve, "x"), InputError);
-  EXPECT_THROW(linearise(cv::Mat(2, 2, CV_32F), gamma, "x"), InputError);
-}
-
-// Background of a known glow: the clipped-mean grid matches the expected level to within
-// 3 noise / sqrt(samples per cell) x 2, and the noise to 5 %, with traces present.
-TEST(VisionBackground, FollowsGlowAndNoise) {
-  Camera c;
-  c.width = 1024;
-  c.height = 768;
-  c.gradient_e_per_px = 0.05;
-  c.vignetting = 0.4;
-  const auto spots = lattice_spots(c, 64, 20000, 1.5, 14);
-  const cv::Mat electrons = testing::expected_electrons(c, {});
-  const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, spots), 15);
-  const auto result = detect(c, stored);
-  double worst_level = 0, worst_noise = 0;
-  for (int y = 32; y < c.height; y += 64) {
-    for (int x = 32; x < c.width; x += 64) {
-      const double truth = electrons.at<double>(y, x);
-      worst_level = std::max(worst_level, std::fabs(level_at(result.background, x, y) - truth));
-      const double noise = std::sqrt(truth + c.read_noise_e * c.read_noise_e);
-      worst_noise = std::max(worst_noise, std::fabs(noise_at(result.background, x, y) / noise - 1));
-    }
-  }
-  std::printf("background: worst level error %.3f DN, worst noise error %.3f\n", worst_level,
-              worst_noise);
-  // 1024 samples per cell: the mean is good to 11.2 / 32 = 0.35 DN (1 sigma); the grid's
-  // bilinear interpolation of the vignetting (curvature 0.4 x 100 over 640 px) adds < 0.1.
-  EXPECT_LT(worst_level, 1.5);
-  // Each cell's noise comes from ~900 clipped samples: 1 / sqrt(2 n) = 2.4 % (1 sigma), so
-  // the worst of 192 cells may reach ~4 sigma.
-  EXPECT_LT(worst_noise, 0.12);
 }
 
 }  // namespace
