@@ -11,12 +11,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <string>
 
 #include "inverse/pixel_grid.h"
 #include "inverse/vote_support.h"
 #include "util/error.h"
+#include "util/math.h"
+#include "util/union_find.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -87,17 +88,9 @@ struct CostModel {
   double protrusion_weight = 0;
 };
 
-double median(std::vector<double> values) {
-  const std::size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  if (values.size() % 2 == 1) return values[mid];
-  const double upper = values[mid];
-  return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + mid));
-}
-
 double nearest_angle_rad(double a, const std::vector<double>& others) {
-  double best = M_PI;
-  for (double b : others) best = std::min(best, std::fabs(std::remainder(a - b, 2 * M_PI)));
+  double best = kPi;
+  for (double b : others) best = std::min(best, std::fabs(std::remainder(a - b, 2 * kPi)));
   return best;
 }
 
@@ -425,11 +418,6 @@ struct Edge {
   double cost;  // < 1 (gate cost units)
 };
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
-
 // Optimal partial assignment of one connected component. Rows: its predicted traces,
 // then one dummy per detected trace; columns: its detected traces, then one dummy per
 // predicted trace. A trace to its own dummy costs 1/2, dummy to dummy 0, anything else not
@@ -465,19 +453,22 @@ void assign_component(const std::vector<Edge>& edges, const std::vector<int>& ro
 // Splits the edges into connected components and assigns each optimally.
 std::vector<TraceMatch> assign_all(const std::vector<Edge>& edges, int n_predicted,
                                    int n_detected) {
-  std::vector<int> parent(n_predicted + n_detected);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const Edge& e : edges)
-    parent[find_root(parent, e.predicted)] = find_root(parent, n_predicted + e.detected);
+  // Nodes: the predicted traces, then the detected ones.
+  UnionFind sets(n_predicted + n_detected);
+  for (const Edge& e : edges) {
+    const int detected_root = sets.find(n_predicted + e.detected);
+    sets.attach(sets.find(e.predicted), detected_root);
+  }
   // Local indices within each component, in order of appearance.
-  std::vector<int> component_of_root(parent.size(), -1), local(parent.size(), -1);
+  const std::size_t nodes = static_cast<std::size_t>(sets.size());
+  std::vector<int> component_of_root(nodes, -1), local(nodes, -1);
   struct Component {
     std::vector<int> predicted, detected;
     std::vector<Edge> edges;
   };
   std::vector<Component> components;
   auto local_index = [&](int node) {
-    const int root = find_root(parent, node);
+    const int root = sets.find(node);
     if (component_of_root[root] < 0) {
       component_of_root[root] = static_cast<int>(components.size());
       components.emplace_back();

@@ -7,11 +7,10 @@
 #include "inverse/correspondence.h"
 #include "inverse/pixel_grid.h"
 #include "inverse/trace_cost.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
-
-constexpr double kRadPerDeg = M_PI / 180.0;
 
 // The facet's beams in one photo, with what they need to be moved along their paths.
 struct PhotoBeams {

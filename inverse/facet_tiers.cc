@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "inverse/fit_results.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 
@@ -14,7 +15,7 @@ FacetTiers facet_tiers(const forward::Stone& cad) {
   std::map<std::pair<std::string, long>, int> index;
   for (const forward::Facet& facet : cad.facets) {
     const Eigen::Vector3d n = facet.normal_in_stone.normalized();
-    const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / M_PI;
+    const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / kPi;
     const std::pair<std::string, long> key{facet.group + (n.z() < 0 ? "-" : "+"),
                                            std::lround(slope_deg * 100.0)};
     const auto found = index.find(key);

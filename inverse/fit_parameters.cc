@@ -5,6 +5,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::inverse {
 
 FitParameters initial_parameters(const forward::Stone& cad, int photos) {
@@ -40,7 +42,7 @@ forward::Stone stone_from_parameters(const forward::Stone& cad, const FitParamet
 }
 
 Eigen::Matrix3d seat_base_rotation(const rig::Rig& rig, double turn_deg) {
-  const double turn_rad = turn_deg * M_PI / 180.0;
+  const double turn_rad = turn_deg * kPi / 180.0;
   return rig.stone_pose.rig_from_stone_rotation *
          Eigen::AngleAxisd(turn_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }

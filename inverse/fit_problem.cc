@@ -6,11 +6,10 @@
 #include <cmath>
 
 #include "inverse/priors.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
-
-constexpr double kDegPerRad = 180.0 / M_PI;
 
 void add_priors(const ProblemSetup& setup, const Blocks& blocks, ceres::Problem* problem) {
   const PriorSigmas& s = setup.options->prior;

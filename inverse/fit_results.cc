@@ -5,10 +5,10 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::inverse {
 namespace {
-
-constexpr double kDegPerRad = 180.0 / M_PI;
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;

@@ -4,16 +4,9 @@
 #include <cmath>
 #include <utility>
 
+#include "util/math.h"
+
 namespace facetlab::inverse {
-namespace {
-
-double median(std::vector<double> values) {
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
-}  // namespace
-
 double matched_flux_scale(const std::vector<PredictedBeam>& beams, const PhotoObservation& photo,
                           const MatchResult& match) {
   std::vector<double> ratios;
@@ -24,7 +17,7 @@ double matched_flux_scale(const std::vector<PredictedBeam>& beams, const PhotoOb
     ratios.push_back(std::log10(d.flux / predicted_w));
   }
   if (ratios.empty()) return match.log10_flux_scale;
-  return median(std::move(ratios));
+  return upper_median_in_place(ratios);
 }
 
 std::vector<double> rank_flux_scales(const std::vector<std::vector<PredictedBeam>>& predicted,
@@ -43,7 +36,7 @@ std::vector<double> rank_flux_scales(const std::vector<std::vector<PredictedBeam
     if (n == 0) return {};  // no flux information: let the matcher estimate
     std::vector<double> ratios;
     for (std::size_t k = 0; k < n; ++k) ratios.push_back(std::log10(detected[k] / predicted_w[k]));
-    scales.push_back(median(std::move(ratios)));
+    scales.push_back(upper_median_in_place(ratios));
   }
   return scales;
 }
@@ -80,9 +73,11 @@ double supported_flux_weight(const std::vector<std::vector<PredictedBeam>>& beam
     }
   }
   if (log_ratios.size() < kMinPairs) return current_weight;
-  const double center = median(log_ratios);
+  // Each median reorders log_ratios, which changes neither the order statistic nor the
+  // element-wise deviations taken from it.
+  const double center = upper_median_in_place(log_ratios);
   for (double& r : log_ratios) r = std::abs(r - center);
-  const double sigma = kMadToSigma * median(log_ratios);
+  const double sigma = kMadToSigma * upper_median_in_place(log_ratios);
   if (!(sigma > 0)) return max_weight;
   return std::min(max_weight, 1.0 / std::pow(kSigmas * sigma, 2));
 }

@@ -58,13 +58,14 @@ std::optional<Vector2d> image_energy_centroid(const rig::Rig& rig,
   return weighted / total_area;
 }
 
+// The stone's facet planes carried into the rig frame by the pose (plane_in_rig).
 std::vector<forward::Plane<double>> planes_in_rig(const forward::Stone& stone,
                                                   const forward::StonePose& pose) {
   std::vector<forward::Plane<double>> planes;
-  for (const forward::Facet& facet : stone.facets) {
-    const Vector3d normal = pose.rig_from_stone_rotation * facet.normal_in_stone;
-    planes.push_back({normal, facet.distance_mm + normal.dot(pose.rig_from_stone_translation_mm)});
-  }
+  planes.reserve(stone.facets.size());
+  for (const forward::Plane<double>& plane : stone_planes(stone))
+    planes.push_back(
+        plane_in_rig(plane, pose.rig_from_stone_rotation, pose.rig_from_stone_translation_mm));
   return planes;
 }
 

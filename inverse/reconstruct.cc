@@ -23,11 +23,11 @@
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
 
-constexpr double kDegPerRad = 180.0 / M_PI;
 // The finite-difference step of the distance slopes: small against the 20-50 um a cut's
 // distances are off, large against the tracer's rounding.
 constexpr double kDistanceStepMm = 2e-3;

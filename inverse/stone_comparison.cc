@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::inverse {
 
 StoneDifference compare_in_rig(const forward::Stone& fitted, const forward::StonePose& fitted_pose,
@@ -21,7 +23,7 @@ StoneDifference compare_in_rig(const forward::Stone& fitted, const forward::Ston
     const Eigen::Vector3d n_ref = reference_pose.rig_from_stone_rotation * ref.normal_in_stone;
     FacetDifference d;
     d.name = facet.name;
-    d.normal_deg = std::atan2(n_fit.cross(n_ref).norm(), n_fit.dot(n_ref)) * 180.0 / M_PI;
+    d.normal_deg = std::atan2(n_fit.cross(n_ref).norm(), n_fit.dot(n_ref)) * 180.0 / kPi;
     d.distance_mm = (facet.distance_mm + n_fit.dot(fitted_pose.rig_from_stone_translation_mm)) -
                     (ref.distance_mm + n_ref.dot(reference_pose.rig_from_stone_translation_mm));
     difference.worst_normal_deg = std::max(difference.worst_normal_deg, d.normal_deg);

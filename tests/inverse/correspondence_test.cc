@@ -11,6 +11,7 @@
 #include <random>
 
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -18,18 +19,18 @@ namespace {
 // ---- The documented pair cost, written out independently of the implementation ----
 
 double wrapped_rad(double a) {
-  return std::fabs(std::remainder(a, 2 * M_PI));
+  return std::fabs(std::remainder(a, 2 * kPi));
 }
 
 double mean_nearest_angle_rad(const std::vector<double>& a, const std::vector<double>& b) {
   double sum = 0;
   for (double x : a) {
-    double best = M_PI;
+    double best = kPi;
     for (double y : b) best = std::min(best, wrapped_rad(x - y));
     sum += best;
   }
   for (double y : b) {
-    double best = M_PI;
+    double best = kPi;
     for (double x : a) best = std::min(best, wrapped_rad(x - y));
     sum += best;
   }
@@ -98,7 +99,7 @@ TEST(FluxDisagreement, IsTheLogRatioLessTheScaleOneSidedWhenSaturated) {
 
 TEST(MatchTraces, HungarianEqualsExhaustiveSearchOnSmallProblems) {
   std::mt19937 rng(20261213);
-  std::uniform_real_distribution<double> position(0, 60), unit(0, 1), angle(-M_PI, M_PI);
+  std::uniform_real_distribution<double> position(0, 60), unit(0, 1), angle(-kPi, kPi);
   std::uniform_int_distribution<int> size(0, 7), angle_count(0, 2);
   int problems_with_matches = 0, problems_with_a_choice = 0;
   for (int trial = 0; trial < 160; ++trial) {
@@ -183,7 +184,7 @@ constexpr double kDnPerWatt = 2e6;  // the detected flux unit differs from the p
 
 // Smooth field: per-region shifts, each component varying by ~2 * amplitude across.
 Eigen::Vector2d field_px(const Eigen::Vector2d& pixel, double amplitude_px) {
-  const double x = M_PI * pixel.x() / kImagePx, y = M_PI * pixel.y() / kImagePx;
+  const double x = kPi * pixel.x() / kImagePx, y = kPi * pixel.y() / kImagePx;
   return amplitude_px * Eigen::Vector2d(std::cos(x + 0.4 * y), std::sin(y - 0.3 * x));
 }
 
@@ -208,7 +209,7 @@ Layout make_layout(std::uint32_t seed, const LayoutOptions& lo) {
   for (int c = 0; c < 8; ++c) {
     const Eigen::Vector2d centre(200 + 1600 * unit(rng), 200 + 1600 * unit(rng));
     for (int placed = 0, tries = 0; placed < 15 && tries < 10000; ++tries) {
-      const double r = 35 * std::sqrt(unit(rng)), phi = 2 * M_PI * unit(rng);
+      const double r = 35 * std::sqrt(unit(rng)), phi = 2 * kPi * unit(rng);
       const Eigen::Vector2d x = centre + r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
       if (far_enough(x)) add(x), ++placed;
     }
@@ -228,7 +229,7 @@ Layout make_layout(std::uint32_t seed, const LayoutOptions& lo) {
     d.pixel = p.pixel + lo.global_shift_px + field_px(p.pixel, lo.field_amplitude_px) +
               lo.noise_px * Eigen::Vector2d(gauss(rng), gauss(rng));
     if (lo.random_displacement_px > 0) {
-      const double r = lo.random_displacement_px * std::sqrt(unit(rng)), phi = 2 * M_PI * unit(rng);
+      const double r = lo.random_displacement_px * std::sqrt(unit(rng)), phi = 2 * kPi * unit(rng);
       d.pixel += r * Eigen::Vector2d(std::cos(phi), std::sin(phi));
     }
     d.sigma_px = 0.1;
@@ -657,10 +658,10 @@ TEST(MatchTraces, ProtrusionDirectionsOverrideTheNearerAssignment) {
   o.flux_weight = 0;
   std::vector<PredictedTrace> predicted = {predicted_at(0, 0), predicted_at(0, 10)};
   predicted[0].protrusion_angles_rad = {0};
-  predicted[1].protrusion_angles_rad = {M_PI / 2};
+  predicted[1].protrusion_angles_rad = {kPi / 2};
   std::vector<DetectedTrace> detected = {detected_at(5, 10), detected_at(5, 0)};
   detected[0].protrusion_angles_rad = {0.05};
-  detected[1].protrusion_angles_rad = {M_PI / 2 + 2 * M_PI};
+  detected[1].protrusion_angles_rad = {kPi / 2 + 2 * kPi};
   const MatchResult r = match_traces(predicted, detected, o);
   ASSERT_EQ(r.matches.size(), 2u);
   EXPECT_EQ(r.matches[0].detected, 0);

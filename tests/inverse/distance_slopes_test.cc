@@ -16,6 +16,7 @@
 #include "inverse/flux_agreement.h"
 #include "inverse/trace_cost.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -163,7 +164,7 @@ TEST(FacetSearch, FindsAFacetThatNoTraceConstrains) {
   FitParameters off = initial_parameters(truth, 1);
   const Eigen::Vector3d true_normal = truth.facets[facet].normal_in_stone;
   const Eigen::Vector3d axis = true_normal.unitOrthogonal();
-  const Eigen::Vector3d turned = Eigen::AngleAxisd(0.6 * M_PI / 180.0, axis) * true_normal;
+  const Eigen::Vector3d turned = Eigen::AngleAxisd(0.6 * kPi / 180.0, axis) * true_normal;
   off.normals_in_stone[facet] = {turned.x(), turned.y(), turned.z()};
   const std::vector<std::vector<PredictedBeam>> beams = {
       predict_traces(stone_from_parameters(truth, off), rig.stone_pose, rig, prediction_options())};

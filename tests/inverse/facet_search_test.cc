@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tests/inverse/fit_fixtures.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -122,7 +123,7 @@ FitParameters with_facet_turned(const forward::Stone& stone, int facet) {
   FitParameters off = initial_parameters(stone, 1);
   const Eigen::Vector3d normal = stone.facets[static_cast<std::size_t>(facet)].normal_in_stone;
   const Eigen::Vector3d turned =
-      Eigen::AngleAxisd(0.6 * M_PI / 180.0, normal.unitOrthogonal()) * normal;
+      Eigen::AngleAxisd(0.6 * kPi / 180.0, normal.unitOrthogonal()) * normal;
   off.normals_in_stone[static_cast<std::size_t>(facet)] = {turned.x(), turned.y(), turned.z()};
   return off;
 }
@@ -236,7 +237,7 @@ TEST(FacetSearch, FluxAgreementKeepsBeamsOffDetectionsOfAnotherFlux) {
   const FitParameters off = with_facet_turned(truth, facet);
   FitParameters decoy = initial_parameters(truth, 1);
   const Eigen::Vector3d decoy_normal =
-      Eigen::AngleAxisd(-0.6 * M_PI / 180.0, true_normal.cross(true_normal.unitOrthogonal())) *
+      Eigen::AngleAxisd(-0.6 * kPi / 180.0, true_normal.cross(true_normal.unitOrthogonal())) *
       true_normal;
   decoy.normals_in_stone[f] = {decoy_normal.x(), decoy_normal.y(), decoy_normal.z()};
   const std::vector<std::vector<PredictedBeam>> beams = {

@@ -7,6 +7,7 @@
 
 #include "inverse/cut_model.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -27,7 +28,7 @@ TEST(FacetTiers, ChatonTiersAndTheirSlopeChange) {
   const auto slope =
       std::find(model.names.begin(), model.names.end(), "crown_40.00deg.slope_dev_deg");
   ASSERT_NE(slope, model.names.end());
-  values[slope - model.names.begin()] = 0.01 * 180.0 / M_PI;
+  values[slope - model.names.begin()] = 0.01 * 180.0 / kPi;
   const std::vector<forward::Plane<double>> planes = model.planes(values);
   for (int k = 1; k <= 8; ++k) {
     const int i = cad.facet_index("crown_" + std::to_string(k));

@@ -18,6 +18,7 @@
 #include "inverse/reconstruct.h"
 #include "rig/rig.h"
 #include "rig/rig_json.h"
+#include "util/math.h"
 
 namespace facetlab::inverse::testing {
 
@@ -65,7 +66,7 @@ inline forward::Stone perturbed(const forward::Stone& stone, double max_deg, dou
     const Eigen::Vector3d n = facet.normal_in_stone;
     Eigen::Vector3d axis = n.cross(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
     axis.normalize();
-    const double angle_rad = 0.5 * (unit(rng) + 1.0) * max_deg * M_PI / 180.0;
+    const double angle_rad = 0.5 * (unit(rng) + 1.0) * max_deg * kPi / 180.0;
     facet.normal_in_stone = (Eigen::AngleAxisd(angle_rad, axis) * n).normalized();
     facet.distance_mm += max_mm * unit(rng);
   }
@@ -76,18 +77,18 @@ inline forward::Stone perturbed(const forward::Stone& stone, double max_deg, dou
 // shifted by offset_mm.
 inline forward::StonePose tilted_pose(const rig::Rig& rig, double tilt_deg, double azimuth_deg,
                                       const Eigen::Vector3d& offset_mm) {
-  const double az = azimuth_deg * M_PI / 180.0;
+  const double az = azimuth_deg * kPi / 180.0;
   const Eigen::Vector3d axis(std::cos(az), std::sin(az), 0.0);
   forward::StonePose pose = rig.stone_pose;
   pose.rig_from_stone_rotation =
-      Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, axis).toRotationMatrix() *
+      Eigen::AngleAxisd(tilt_deg * kPi / 180.0, axis).toRotationMatrix() *
       pose.rig_from_stone_rotation;
   pose.rig_from_stone_translation_mm += offset_mm;
   return pose;
 }
 
 inline double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / kPi;
 }
 
 struct SyntheticPhoto {
@@ -170,7 +171,7 @@ inline BrilliantCase brilliant_case(double max_deg, unsigned seed, int photos) {
       pose = tilted_pose(rig, 0.3, 70.0 * k + 40.0 * seed, Eigen::Vector3d(-0.03, 0.04, 0.0));
       pose.rig_from_stone_rotation =
           pose.rig_from_stone_rotation *
-          Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+          Eigen::AngleAxisd(turn_deg * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     }
     SyntheticPhoto photo = synthetic_photo(c.truth, pose, rig, 0.1, 0.3, 0.3, seed + 100 * k);
     photo.observation.turn_deg = turn_deg;

@@ -15,14 +15,13 @@
 #include "inverse/reconstruct.h"
 #include "inverse/trace_cost.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
 
 using testing::chaton_8mm;
 using testing::lab_rig;
-
-constexpr double kRadPerDeg = M_PI / 180.0;
 
 TEST(LaserTilt, AxesRunAcrossTheBeam) {
   rig::Laser laser;  // along -z: the axes are rig x and y

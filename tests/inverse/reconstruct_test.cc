@@ -9,6 +9,7 @@
 #include "inverse/stone_comparison.h"
 #include "tests/inverse/fit_fixtures.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -136,7 +137,7 @@ TEST(ReconstructReleaseOnly, TwoPhotosOfATurnedStoneFittedJointly) {
         tilted_pose(rig, 0.3 + 0.2 * p, 60.0 + 90.0 * p, Eigen::Vector3d(0.03 * p, -0.02, 0.0));
     pose.rig_from_stone_rotation =
         pose.rig_from_stone_rotation *
-        Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        Eigen::AngleAxisd(turn_deg * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     testing::SyntheticPhoto photo =
         testing::synthetic_photo(truth, pose, rig, 0.1, 0.3, 0.3, 20 + p);
     photo.observation.turn_deg = turn_deg;

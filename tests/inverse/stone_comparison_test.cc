@@ -4,6 +4,7 @@
 
 #include "inverse/gauge.h"
 #include "tests/inverse/fit_fixtures.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -32,7 +33,7 @@ TEST(StoneComparison, OneFacetOffByAKnownAmount) {
   ASSERT_GE(crown, 0);
   const Eigen::Vector3d axis = off.facets[crown].normal_in_stone.cross(Eigen::Vector3d::UnitZ());
   off.facets[crown].normal_in_stone =
-      Eigen::AngleAxisd(0.25 * M_PI / 180.0, axis.normalized()) * off.facets[crown].normal_in_stone;
+      Eigen::AngleAxisd(0.25 * kPi / 180.0, axis.normalized()) * off.facets[crown].normal_in_stone;
   off.facets[crown].distance_mm += 0.013;
   off.facets.pop_back();  // the last pavilion facet is missing from one side
   const StoneDifference d = compare_in_rig(off, {}, stone, {});
