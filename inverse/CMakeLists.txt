@@ -5,6 +5,7 @@ add_library(facetlab_inverse STATIC
   correspondence.cc
   cut_fit.cc
   cut_model.cc
+  displacement_model.cc
   distance_slopes.cc
   facet_search.cc
   facet_tiers.cc
@@ -14,8 +15,10 @@ add_library(facetlab_inverse STATIC
   fit_problem.cc
   fit_results.cc
   flux_agreement.cc
+  gated_assignment.cc
   gauge.cc
   laser_tilt.cc
+  match_costs.cc
   pixel_grid.cc
   prediction.cc
   reconstruct.cc

@@ -58,6 +58,9 @@
 //
 // use_displacement_model = false skips 1, 3 and 4: plain gated optimal assignment on the
 // raw distances (the exact problem the tests compare against brute force).
+//
+// Steps 1-4 are inverse/displacement_model.h, step 5 inverse/gated_assignment.h, and the
+// pair costs inverse/match_costs.h.
 
 #include <Eigen/Core>
 #include <optional>
@@ -124,27 +127,6 @@ struct MatchResult {
   double effective_gate_px = 0;
   bool local_model_rejected = false;
 };
-
-// The flux term of a pair, in decades: log10(detected / predicted flux) -
-// log10_flux_scale, one-sided for a saturated detection (its flux is a lower bound, so only
-// a detection brighter than predicted disagrees); 0 when either flux is unknown (<= 0).
-double flux_disagreement_decades(double predicted_flux_w, const DetectedTrace& d,
-                                 double log10_flux_scale);
-
-// The flux cost of a pair, in the matcher's units, for fluxes that disagree by dlog10 =
-// flux_disagreement_decades(predicted_flux_w, d, log10_flux_scale) decades.
-// flux_weight is 1 / (2.5 sigma)^2 for a spread of sigma decades between predicted and
-// detected fluxes (inverse/flux_agreement.h); a prediction whose own flux is uncertain by
-// log10_flux_sigma widens it to s^2 = sigma^2 + log10_flux_sigma^2. The cost is the
-// negative log-likelihood of dlog10 under N(0, s^2), less that of an exact prediction at
-// no disagreement, scaled so that an exact prediction costs flux_weight dlog10^2:
-//   dlog10^2 / (2.5 s)^2 + ln(s^2 / sigma^2) / 2.5^2.
-// The second term is what a broad prediction pays for explaining less: without it a
-// sliver beam whose flux the distances move by decades would take any detection near it
-// from a beam whose flux agrees (docs/reconstruction.md). 0 when flux_weight is 0 or
-// either flux is unknown (<= 0).
-double pair_flux_cost(double flux_weight, double predicted_flux_w, double log10_flux_sigma,
-                      const DetectedTrace& d, double log10_flux_scale);
 
 // Throws InputError on non-finite pixels, fluxes, sigmas or angles, negative sigma_px or
 // log10_flux_sigma, or invalid options.

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "inverse/correspondence.h"
+#include "inverse/match_costs.h"
 #include "inverse/pixel_grid.h"
 #include "inverse/trace_cost.h"
 #include "util/math.h"

@@ -20,6 +20,7 @@
 #include "inverse/flux_agreement.h"
 #include "inverse/gauge.h"
 #include "inverse/laser_tilt.h"
+#include "inverse/match_costs.h"
 #include "inverse/prediction.h"
 #include "inverse/trace_cost.h"
 #include "util/error.h"

@@ -60,12 +60,15 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   beam_path_test.cc
   correspondence_test.cc
   cut_model_test.cc
+  displacement_model_test.cc
   distance_slopes_test.cc
   facet_search_test.cc
   facet_tiers_test.cc
   fit_json_test.cc
   flux_agreement_test.cc
+  gated_assignment_test.cc
   laser_tilt_test.cc
+  match_costs_test.cc
   pixel_grid_test.cc
   reconstruct_test.cc
   stone_comparison_test.cc

@@ -26,6 +26,26 @@ bool normal_held(const ReconstructResult& fit, const std::string& facet) {
   return false;
 }
 
+// The facets whose normal the fit held at the CAD, in the CAD's order.
+std::vector<std::string> held_normals(const ReconstructResult& fit) {
+  std::vector<std::string> held;
+  for (const FacetDeviation& d : fit.deviations)
+    if (normal_held(fit, d.name)) held.push_back(d.name);
+  return held;
+}
+
+// What the photos of a brilliant leave undetermined (docs/reconstruction.md, "The round
+// brilliant"): only upper girdle facets, whose few deep sliver beams are off by more than
+// 1 px even at the true normal, and of those 1-2 of 16 from one photo (none or one from two
+// photos of the turned stone, 0-1 from three or four). A fit that held more, or any other
+// kind of facet, would pass an "held or accurate" check per facet without fitting anything.
+void expect_few_upper_girdle_normals_held(const ReconstructResult& fit, std::size_t max_held) {
+  const std::vector<std::string> held = held_normals(fit);
+  EXPECT_LE(held.size(), max_held) << held.size() << " normals held";
+  for (const std::string& name : held)
+    EXPECT_EQ(name.rfind("upper_girdle_", 0), 0u) << name << " held";
+}
+
 // The chaton target (every facet within 0.02 deg): facets off by up to 0.5 deg and 20 um, the stone
 // tilted 0.5 deg and 50 um off-centre on its seat, 30 % of the traces missing and 30 % spurious
 // ones: every facet normal recovered within 0.02 deg, in the rig frame (the frame the photo
@@ -195,6 +215,8 @@ TEST(ReconstructReleaseOnly, BrilliantFacetsOffByFourTenthsOfADegree) {
   // trace confirms is held at the CAD instead.
   for (const FacetDeviation& d : fit.deviations)
     EXPECT_TRUE(normal_held(fit, d.name) || d.matched_traces > 0) << d.name;
+  // One photo: at most the 1-2 upper girdle facets it leaves undetermined are held.
+  expect_few_upper_girdle_normals_held(fit, 2);
 }
 
 // The brilliant target (every facet within 0.05 deg) from more photos than one
@@ -240,6 +262,10 @@ TEST(ReconstructReleaseOnly, BrilliantFromTwoPhotosHoldsANormalOneTraceAloneWoul
   for (const FacetDifference& f :
        compare_in_rig(fit.fitted, fit.fitted_pose[0], c.truth, c.pose).facets)
     EXPECT_TRUE(normal_held(fit, f.name) || f.normal_deg < 0.05) << f.name << " " << f.normal_deg;
+  // The held normal is the upper girdle facet that trace alone would set, and no more are
+  // held than the 1-2 one photo leaves undetermined: two photos determine at least as much.
+  EXPECT_FALSE(held_normals(fit).empty());
+  expect_few_upper_girdle_normals_held(fit, 2);
 }
 
 TEST(ReconstructReleaseOnly, BrilliantFromThreePhotosConvergesToTheDetectorNoise) {
