@@ -14,14 +14,18 @@ add_library(facetlab_inverse STATIC
   fit_parameters.cc
   fit_problem.cc
   fit_results.cc
+  fit_rounds.cc
   flux_agreement.cc
   gated_assignment.cc
   gauge.cc
+  held_parameters.cc
   laser_tilt.cc
   match_costs.cc
   pixel_grid.cc
   prediction.cc
   reconstruct.cc
+  result_assembly.cc
+  round_matching.cc
   stone_comparison.cc
   vote_support.cc)
 target_include_directories(facetlab_inverse PUBLIC ${PROJECT_SOURCE_DIR})

@@ -46,10 +46,10 @@ std::vector<double*> tied_model_blocks(const std::vector<double*>& value_blocks,
 struct CutModel;
 
 struct ProblemSetup {
-  const std::vector<PhotoObservation>* photos;
-  const forward::Stone* cad;
-  const FitParameters* prior;
-  const ReconstructOptions* options;
+  const std::vector<PhotoObservation>* photos = nullptr;
+  const forward::Stone* cad = nullptr;
+  const FitParameters* prior = nullptr;  // the centre of every block's prior
+  const ReconstructOptions* options = nullptr;
   const CutModel* cut = nullptr;  // the cut model's (inverse/cut_model.h); null: free facets
   HeldFacets held;                // held constant at their prior value
   double cauchy_scale_px = 0.0;   // > 0: Cauchy loss of this scale instead of Huber

@@ -46,4 +46,11 @@ forward::StonePose apply_gauge(const GaugeAlignment& gauge, const forward::Stone
   return aligned;
 }
 
+void express_in_cad_gauge(const forward::Stone& cad, forward::Stone* fitted,
+                          std::vector<forward::StonePose>* poses) {
+  const GaugeAlignment gauge = align_to_cad(cad, *fitted);
+  *fitted = apply_gauge(gauge, *fitted);
+  for (forward::StonePose& pose : *poses) pose = apply_gauge(gauge, pose);
+}
+
 }  // namespace facetlab::inverse

@@ -9,6 +9,7 @@
 // n' = Q n, d' = d + n'.c, and the pose becomes R' = R Q^T, t' = t - R' c.
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "forward/scene.h"
 #include "forward/stone.h"
@@ -23,5 +24,10 @@ struct GaugeAlignment {
 GaugeAlignment align_to_cad(const forward::Stone& cad, const forward::Stone& fitted);
 forward::Stone apply_gauge(const GaugeAlignment& gauge, const forward::Stone& stone);
 forward::StonePose apply_gauge(const GaugeAlignment& gauge, const forward::StonePose& pose);
+
+// The fitted stone and its poses (one per photo) re-expressed in the gauge where the stone
+// lies best on the CAD: what a fit of free facets reports.
+void express_in_cad_gauge(const forward::Stone& cad, forward::Stone* fitted,
+                          std::vector<forward::StonePose>* poses);
 
 }  // namespace facetlab::inverse
