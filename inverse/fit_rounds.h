@@ -17,6 +17,7 @@
 
 namespace facetlab::inverse {
 
+// What the rounds carry from pass to pass: the parameters and the matching's flux state.
 struct FitState {
   FitParameters parameters;
   std::vector<double> coarse_values;  // the coarse passes' tier model's

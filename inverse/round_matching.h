@@ -15,6 +15,7 @@
 
 namespace facetlab::inverse {
 
+// One match of every photo: the matched pairs, what stayed unmatched, and the beams matched.
 struct RoundMatches {
   std::vector<MatchedTrace> matched;
   int unmatched_predicted = 0;

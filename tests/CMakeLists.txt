@@ -67,6 +67,7 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   fit_json_test.cc
   flux_agreement_test.cc
   gated_assignment_test.cc
+  held_parameters_test.cc
   laser_tilt_test.cc
   match_costs_test.cc
   pixel_grid_test.cc
