@@ -4,13 +4,13 @@ add_library(facetlab_forward STATIC
   absorption.cc
   beam_split.cc
   cuts.cc
-  cuts/chaton.cc
   cuts/cut_info.cc
+  cuts/cut_values.cc
   cuts/facet_labels.cc
   cuts/flat.cc
   cuts/prism.cc
   cuts/round_brilliant.cc
-  cuts/square.cc
+  cuts/step_cut.cc
   gemcad_asc.cc
   material.cc
   mesh_export.cc

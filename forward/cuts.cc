@@ -1,7 +1,5 @@
 #include "forward/cuts.h"
 
-#include <functional>
-
 #include "util/error.h"
 
 namespace facetlab::forward {
@@ -9,26 +7,33 @@ namespace {
 
 using ParameterMap = std::map<std::string, double>;
 
+// A cut's catalogue entry and how its double values (catalogue order) become facets.
 struct CutDefinition {
   CutInfo info;
-  std::function<void(const ParameterMap&)> check_relations;  // may be empty
-  std::function<std::vector<Facet>(const ParameterMap&)> build;
+  void (*check_relations)(const CutValues<double>&);  // may be null
+  std::vector<Facet> (*build)(const CutValues<double>&);
 };
 
 const std::vector<CutDefinition>& cut_definitions() {
   static const std::vector<CutDefinition> definitions = {
       {chaton_cut_info(), nullptr,
-       [](const ParameterMap& m) { return chaton_facets(chaton_parameters(m)); }},
+       [](const CutValues<double>& v) {
+         return step_cut_facets(step_cut_parameters(kChatonOutline, v));
+       }},
       {round_brilliant_cut_info(), check_round_brilliant_parameters,
-       [](const ParameterMap& m) { return round_brilliant_facets(round_brilliant_parameters(m)); }},
+       [](const CutValues<double>& v) {
+         return round_brilliant_facets(round_brilliant_parameters(v));
+       }},
       {square_cut_info(), nullptr,
-       [](const ParameterMap& m) { return square_facets(square_parameters(m)); }},
+       [](const CutValues<double>& v) {
+         return step_cut_facets(step_cut_parameters(kSquareOutline, v));
+       }},
       {flat_square_cut_info(), nullptr,
-       [](const ParameterMap& m) { return flat_square_facets(flat_square_parameters(m)); }},
+       [](const CutValues<double>& v) { return flat_plate_facets(flat_square_parameters(v)); }},
       {flat_circle_cut_info(), nullptr,
-       [](const ParameterMap& m) { return flat_circle_facets(flat_circle_parameters(m)); }},
+       [](const CutValues<double>& v) { return flat_plate_facets(flat_circle_parameters(v)); }},
       {prism_cut_info(), nullptr,
-       [](const ParameterMap& m) { return prism_facets(prism_parameters(m)); }},
+       [](const CutValues<double>& v) { return prism_facets(prism_parameters(v)); }},
   };
   return definitions;
 }
@@ -98,13 +103,15 @@ Stone make_cut(const std::string& type, const std::map<std::string, double>& par
         located("cut", "type '" + type + "'", "unknown; known types: " + joined_names(types)));
   }
   const ParameterMap complete = complete_parameters(definition->info, parameters);
-  if (definition->check_relations) definition->check_relations(complete);
+  const std::vector<double> values = catalogue_order_values(definition->info, complete);
+  const CutValues<double> cut_values{values.data(), values.data()};
+  if (definition->check_relations) definition->check_relations(cut_values);
   validate_material(material, "cut " + type + ": material: ");
 
   Stone stone;
   stone.name = type;
   stone.material = material;
-  stone.facets = definition->build(complete);
+  stone.facets = definition->build(cut_values);
   stone.cut = CutSource{type, complete};
   return stone;
 }

@@ -1,10 +1,11 @@
 #pragma once
 
 // Parametric cuts: each cut is a function from industry parameters (angles in degrees,
-// tiers in per cent of the girdle diameter, lengths in mm, counts) to facets. The plane
-// construction of every cut is a template on the scalar type (forward/cuts/*.h), so a fit
-// with ceres::Jet moves the very same parameters; the functions here are the double,
-// validated entry points that also name and group the facets.
+// tiers in per cent of the girdle diameter, lengths in mm, counts) to facets. The conversion
+// of every cut's parameters (forward/cuts/cut_values.h) and its plane construction are
+// templates on the scalar type (forward/cuts/*.h), so a fit with ceres::Jet moves the very
+// same parameters; the functions here are the double, validated entry points that also name
+// and group the facets.
 //
 // Every cut is centred on the z axis with the girdle plane z = 0 and the table up (+z);
 // flat plates and the prism are centred on their middle. "Girdle diameter" always means the
@@ -14,13 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "forward/cuts/chaton.h"
 #include "forward/cuts/cut_info.h"
+#include "forward/cuts/cut_values.h"
 #include "forward/cuts/flat.h"
 #include "forward/cuts/plane.h"
 #include "forward/cuts/prism.h"
 #include "forward/cuts/round_brilliant.h"
-#include "forward/cuts/square.h"
+#include "forward/cuts/step_cut.h"
 #include "forward/material.h"
 #include "forward/stone.h"
 

@@ -8,9 +8,17 @@
 #include "forward/cuts.h"
 #include "inverse/facet_tiers.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
+
+// The cuts the model fits by their parameters, with the type names of their stones.
+const std::vector<std::pair<std::string, CutModel::Cut>>& fitted_cuts() {
+  static const std::vector<std::pair<std::string, CutModel::Cut>> cuts = {
+      {"chaton", CutModel::Cut::kChaton}, {"round_brilliant", CutModel::Cut::kRoundBrilliant}};
+  return cuts;
+}
 
 // A parameter whose facets do not exist in the CAD (zero girdle or culet) would change the
 // facet set if it moved; a count is not continuous.
@@ -60,17 +68,24 @@ std::map<std::string, double> CutModel::parameters_with(const std::vector<double
   return out;
 }
 
+CutModel::Cut fitted_cut_of(const std::string& type) {
+  std::string known;
+  for (const auto& [name, cut] : fitted_cuts()) {
+    if (name == type) return cut;
+    known += (known.empty() ? "" : " and ") + name;
+  }
+  throw InputError("reconstruct --model cut: cut '" + type +
+                   "' cannot be fitted by its parameters (" + known + " can): use --model facets");
+}
+
 CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& options) {
   if (!cad.cut)
     throw InputError("reconstruct --model cut: stone '" + cad.name +
                      "' has no cut parameters (it was not made by 'facetlab stone make'): use "
                      "--model facets");
-  const forward::CutInfo* info = forward::find_cut(cad.cut->type);
-  if (!info || (cad.cut->type != "chaton" && cad.cut->type != "round_brilliant"))
-    throw InputError("reconstruct --model cut: cut '" + cad.cut->type +
-                     "' cannot be fitted by its parameters (chaton and round_brilliant can): "
-                     "use --model facets");
   CutModel model;
+  model.cut = fitted_cut_of(cad.cut->type);
+  const forward::CutInfo* info = forward::find_cut(cad.cut->type);
   model.type = cad.cut->type;
   model.cad_parameters = cad.cut->parameters;
   for (const forward::CutParameterInfo& p : info->parameters)
@@ -79,8 +94,11 @@ CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& optio
                        p.name + "' missing");
   const double girdle_diameter_mm = model.cad_parameters.at("girdle_diameter_mm");
   for (const forward::CutParameterInfo& p : info->parameters) {
+    model.cad_catalogue_values.push_back(model.cad_parameters.at(p.name));
+    model.fitted_index.push_back(-1);
     if (!fittable(p, model.cad_parameters)) continue;
     if (p.unit == "mm" && !options.fit_distances) continue;  // --no-distances: lengths held
+    model.fitted_index.back() = static_cast<int>(model.names.size());
     model.names.push_back(p.name);
     model.cad_values.push_back(model.cad_parameters.at(p.name));
     model.prior_sigmas.push_back(prior_sigma(p, options.prior, girdle_diameter_mm));
@@ -102,7 +120,7 @@ CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& opti
     if (named[tier]) continue;
     named[tier] = true;
     const Eigen::Vector3d& n = tiers.cad_normal[i];
-    const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / M_PI;
+    const double slope_deg = std::acos(std::min(1.0, std::abs(n.z()))) * 180.0 / kPi;
     char text[96];
     std::snprintf(text, sizeof text, "%s_%.2fdeg", cad.facets[i].group.c_str(), slope_deg);
     // Two tiers of one group and slope (one facing up, one down) get distinct names.

@@ -29,23 +29,33 @@
 #include <string>
 #include <vector>
 
-#include "forward/cuts/chaton.h"
+#include "forward/cuts/cut_values.h"
 #include "forward/cuts/plane.h"
 #include "forward/cuts/round_brilliant.h"
+#include "forward/cuts/step_cut.h"
 #include "forward/stone.h"
 #include "inverse/reconstruct.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 
 struct CutModel {
   // The cut's parameters (cut_model_of) or facets tied in tiers (tier_model_of).
   enum class Kind { kCut, kTiers };
+  // The cuts the model fits by their parameters (fitted_cut_of).
+  enum class Cut { kChaton, kRoundBrilliant };
   Kind kind = Kind::kCut;
+  Cut cut = Cut::kChaton;                        // for Kind::kCut
   std::string type;                              // "chaton", "round_brilliant" or "tiers"
   std::vector<std::string> names;                // the fitted parameters, catalogue names
   std::vector<double> cad_values;                // in the units their names say
   std::vector<double> prior_sigmas;              // same units
   std::map<std::string, double> cad_parameters;  // the stone's complete map (fixed ones too)
+  // For Kind::kCut, in the cut's catalogue order (forward/cuts/cut_values.h): the CAD's
+  // values, and each one's index in `names` (-1: held at the CAD's), resolved once here so
+  // that an evaluation reads no names.
+  std::vector<double> cad_catalogue_values;
+  std::vector<int> fitted_index;
 
   // Every facet's plane in the stone frame, in the CAD's facet order, with value k of
   // `names` read from values[k][0] (one Ceres block per value).
@@ -71,8 +81,14 @@ struct CutModel {
 
  private:
   template <typename T>
-  T value(const T* const* values, const std::string& name) const;
+  std::vector<forward::Plane<T>> tier_planes(const T* const* values) const;
+  template <typename T>
+  std::vector<forward::Plane<T>> cut_planes(const T* const* values) const;
 };
+
+// The cut the model fits for a stone's cut type. Throws InputError with one line naming the
+// type and the cuts the model fits when it is not one of them.
+CutModel::Cut fitted_cut_of(const std::string& type);
 
 // The model of the CAD's cut. Throws InputError with one line when the stone has no cut
 // parameters (a GemCad design, a stone file without "cut"), when its cut is not one the
@@ -84,57 +100,42 @@ CutModel cut_model_of(const forward::Stone& cad, const ReconstructOptions& optio
 CutModel tier_model_of(const forward::Stone& cad, const ReconstructOptions& options);
 
 template <typename T>
-T CutModel::value(const T* const* values, const std::string& name) const {
-  for (std::size_t k = 0; k < names.size(); ++k)
-    if (names[k] == name) return values[k][0];
-  return T(cad_parameters.at(name));
+std::vector<forward::Plane<T>> CutModel::planes(const T* const* values) const {
+  return kind == Kind::kTiers ? tier_planes(values) : cut_planes(values);
 }
 
 template <typename T>
-std::vector<forward::Plane<T>> CutModel::planes(const T* const* values) const {
-  constexpr double kRadPerDeg = M_PI / 180.0;
-  auto deg = [&](const char* name) { return value(values, name) * kRadPerDeg; };
-  auto pct = [&](const char* name) { return value(values, name) * 0.01; };
-  if (kind == Kind::kTiers) {
-    using std::cos;
-    using std::sin;
-    std::vector<forward::Plane<T>> planes(tier_facets.size());
-    for (std::size_t i = 0; i < tier_facets.size(); ++i) {
-      const TierFacet& f = tier_facets[i];
-      const T angle_rad = f.slope_value < 0 ? T(0.0) : values[f.slope_value][0] * kRadPerDeg;
-      planes[i].normal =
-          cos(angle_rad) * f.cad_normal.cast<T>() + sin(angle_rad) * f.slope_direction.cast<T>();
-      planes[i].distance_mm =
-          f.cad_distance_mm + (f.distance_value < 0 ? T(0.0) : values[f.distance_value][0]);
-    }
-    return planes;
+std::vector<forward::Plane<T>> CutModel::tier_planes(const T* const* values) const {
+  using std::cos;
+  using std::sin;
+  std::vector<forward::Plane<T>> planes(tier_facets.size());
+  for (std::size_t i = 0; i < tier_facets.size(); ++i) {
+    const TierFacet& f = tier_facets[i];
+    const T angle_rad = f.slope_value < 0 ? T(0.0) : values[f.slope_value][0] * kRadPerDeg;
+    planes[i].normal =
+        cos(angle_rad) * f.cad_normal.cast<T>() + sin(angle_rad) * f.slope_direction.cast<T>();
+    planes[i].distance_mm =
+        f.cad_distance_mm + (f.distance_value < 0 ? T(0.0) : values[f.distance_value][0]);
   }
-  if (type == "chaton") {
-    forward::ChatonParameters<T> p;
-    p.girdle_diameter_mm = value(values, "girdle_diameter_mm");
-    p.crown_angle_rad = deg("crown_angle_deg");
-    p.pavilion_angle_rad = deg("pavilion_angle_deg");
-    p.table_fraction = pct("table_pct");
-    p.girdle_thickness_fraction = pct("girdle_thickness_pct");
-    p.culet_fraction = pct("culet_pct");
-    p.with_girdle = cad_parameters.at("girdle_thickness_pct") > 0.0;
-    p.with_culet = cad_parameters.at("culet_pct") > 0.0;
-    return forward::chaton_planes(p);
+  return planes;
+}
+
+// The cut's own formulas (forward/cuts) on the fitted values and the CAD's held ones; the
+// facet set follows the CAD's values.
+template <typename T>
+std::vector<forward::Plane<T>> CutModel::cut_planes(const T* const* values) const {
+  std::vector<T> catalogue(cad_catalogue_values.size());
+  for (std::size_t i = 0; i < catalogue.size(); ++i)
+    catalogue[i] = fitted_index[i] < 0 ? T(cad_catalogue_values[i]) : values[fitted_index[i]][0];
+  const forward::CutValues<T> cut_values{catalogue.data(), cad_catalogue_values.data()};
+  switch (cut) {
+    case Cut::kChaton:
+      return forward::step_cut_planes(
+          forward::step_cut_parameters(forward::kChatonOutline, cut_values));
+    case Cut::kRoundBrilliant:
+      return forward::round_brilliant_planes(forward::round_brilliant_parameters(cut_values));
   }
-  forward::RoundBrilliantParameters<T> p;
-  p.girdle_diameter_mm = value(values, "girdle_diameter_mm");
-  p.crown_angle_rad = deg("crown_angle_deg");
-  p.pavilion_angle_rad = deg("pavilion_angle_deg");
-  p.table_fraction = pct("table_pct");
-  p.star_length_fraction = pct("star_length_pct");
-  p.lower_girdle_fraction = pct("lower_girdle_pct");
-  p.girdle_thickness_fraction = pct("girdle_thickness_pct");
-  p.culet_fraction = pct("culet_pct");
-  p.girdle_facets = cad_parameters.at("girdle_thickness_pct") > 0.0
-                        ? static_cast<int>(std::lround(cad_parameters.at("girdle_facets")))
-                        : 0;
-  p.with_culet = cad_parameters.at("culet_pct") > 0.0;
-  return forward::round_brilliant_planes(p);
+  return {};  // not reached: `cut` is one of the above
 }
 
 }  // namespace facetlab::inverse

@@ -31,7 +31,13 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   absorption_test.cc
   beam_split_test.cc
   beam_tree_test.cc
-  cuts_test.cc
+  cut_test_support.cc
+  cuts_brilliant_test.cc
+  cuts_catalogue_test.cc
+  cuts_flat_test.cc
+  cuts_step_test.cc
+  cuts_symmetry_test.cc
+  cuts_template_test.cc
   exact_polygons.cc
   gemcad_asc_test.cc
   material_test.cc

@@ -35,6 +35,11 @@ ValueRange count_range(double low, double high) {
   return {low, high, true, true, true};
 }
 
+CutParameterInfo tilt_parameter(const std::string& name, double default_deg,
+                                const std::string& meaning) {
+  return {name, default_deg, "deg", meaning, open_range(0.0, 90.0)};
+}
+
 std::string format_parameter_value(double value) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.10g", value);

@@ -34,6 +34,10 @@ ValueRange low_closed_range(double low, double high);   // [low, high)
 ValueRange high_closed_range(double low, double high);  // (low, high]
 ValueRange count_range(double low, double high);        // whole numbers in [low, high]
 
+// The angle in degrees between a tier of facets and the girdle plane: in (0, 90).
+CutParameterInfo tilt_parameter(const std::string& name, double default_deg,
+                                const std::string& meaning);
+
 // "95", "0.5", "1e-07": a parameter value as the user would type it.
 std::string format_parameter_value(double value);
 

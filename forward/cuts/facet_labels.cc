@@ -29,12 +29,4 @@ std::vector<Facet> labelled_facets(const std::vector<Plane<double>>& planes,
   return facets;
 }
 
-double parameter_value(const std::map<std::string, double>& parameters, const std::string& name) {
-  const auto found = parameters.find(name);
-  if (found == parameters.end()) {
-    throw std::logic_error("cut: parameter '" + name + "' missing after defaults were filled");
-  }
-  return found->second;
-}
-
 }  // namespace facetlab::forward

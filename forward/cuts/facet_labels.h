@@ -1,6 +1,5 @@
 #pragma once
 
-#include <map>
 #include <string>
 #include <vector>
 
@@ -23,8 +22,5 @@ void append_numbered_labels(std::vector<FacetLabel>& labels, const std::string& 
 // the numbers are copied unchanged, so Facets and planes agree bit for bit.
 std::vector<Facet> labelled_facets(const std::vector<Plane<double>>& planes,
                                    const std::vector<FacetLabel>& labels);
-
-// The value of `name` in a parameter map that make_cut has completed with defaults.
-double parameter_value(const std::map<std::string, double>& parameters, const std::string& name);
 
 }  // namespace facetlab::forward

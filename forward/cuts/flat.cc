@@ -32,33 +32,10 @@ CutInfo flat_circle_cut_info() {
   return info;
 }
 
-FlatSquareParameters<double> flat_square_parameters(
-    const std::map<std::string, double>& parameters) {
-  FlatSquareParameters<double> p;
-  p.side_mm = parameter_value(parameters, "side_mm");
-  p.thickness_mm = parameter_value(parameters, "thickness_mm");
-  return p;
-}
-
-FlatCircleParameters<double> flat_circle_parameters(
-    const std::map<std::string, double>& parameters) {
-  FlatCircleParameters<double> p;
-  p.diameter_mm = parameter_value(parameters, "diameter_mm");
-  p.thickness_mm = parameter_value(parameters, "thickness_mm");
-  p.sides = static_cast<int>(parameter_value(parameters, "sides"));
-  return p;
-}
-
-std::vector<Facet> flat_square_facets(const FlatSquareParameters<double>& parameters) {
+std::vector<Facet> flat_plate_facets(const FlatPlateParameters<double>& parameters) {
   std::vector<FacetLabel> labels = {{"table", "table"}, {"base", "base"}};
-  append_numbered_labels(labels, "side", "side", 4);
-  return labelled_facets(flat_square_planes(parameters), labels);
-}
-
-std::vector<Facet> flat_circle_facets(const FlatCircleParameters<double>& parameters) {
-  std::vector<FacetLabel> labels = {{"table", "table"}, {"base", "base"}};
-  append_numbered_labels(labels, "side", "side", parameters.sides);
-  return labelled_facets(flat_circle_planes(parameters), labels);
+  append_numbered_labels(labels, "side", "side", parameters.outline.sides);
+  return labelled_facets(flat_plate_planes(parameters), labels);
 }
 
 }  // namespace facetlab::forward

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "util/math.h"
 #include "util/vec.h"
 
 namespace facetlab::forward {
@@ -18,9 +19,24 @@ struct Plane {
   T distance_mm;
 };
 
-namespace cut_detail {
+// A regular n-gon outline about the z axis whose side k (k = 0..n-1) faces azimuth
+// k * 360/n deg, sized corner to corner (the diameter of its circumscribed circle, so the
+// stone passes a round hole of that size) or flat to flat (a square's side). Fixed by the
+// design, not fitted: the number of sides fixes the facet set.
+struct RegularOutline {
+  int sides = 4;
+  bool sized_corner_to_corner = false;
 
-inline constexpr double kPi = 3.14159265358979323846;
+  double side_azimuth_rad(int k) const { return 2.0 * kPi * k / sides; }
+
+  // The distance from the z axis to each side of an outline of width size_mm.
+  template <typename T>
+  T apothem_mm(const T& size_mm) const {
+    return sized_corner_to_corner ? T(size_mm * 0.5 * std::cos(kPi / sides)) : T(size_mm * 0.5);
+  }
+};
+
+namespace cut_detail {
 
 template <typename T>
 Vec3<T> point_at(double azimuth_rad, const T& radius_mm, const T& z_mm) {

@@ -19,13 +19,6 @@ CutInfo prism_cut_info() {
   return info;
 }
 
-PrismParameters<double> prism_parameters(const std::map<std::string, double>& parameters) {
-  PrismParameters<double> p;
-  p.leg_mm = parameter_value(parameters, "leg_mm");
-  p.length_mm = parameter_value(parameters, "length_mm");
-  return p;
-}
-
 std::vector<Facet> prism_facets(const PrismParameters<double>& parameters) {
   const std::vector<FacetLabel> labels = {{"hypotenuse", "hypotenuse"},
                                           {"leg_a", "leg"},

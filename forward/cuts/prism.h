@@ -1,11 +1,10 @@
 #pragma once
 
 #include <cmath>
-#include <map>
-#include <string>
 #include <vector>
 
 #include "forward/cuts/cut_info.h"
+#include "forward/cuts/cut_values.h"
 #include "forward/cuts/plane.h"
 #include "forward/stone.h"
 
@@ -14,8 +13,8 @@ namespace facetlab::forward {
 // The right-angle prism of thesis ch. 7.4: the cross-section is a right isosceles triangle
 // with legs of length leg_mm, extruded along y by length_mm. Posed as a retro-reflector
 // for a laser travelling along -z: the hypotenuse faces +z, the two legs face down at 45 deg
-// (a beam entering the hypotenuse upright meets leg_a and leg_b at 45 deg, as in the seed's
-// example), the right-angle edge runs along y at the bottom.
+// (a beam entering the hypotenuse upright meets leg_a and leg_b at 45 deg), the right-angle
+// edge runs along y at the bottom.
 //
 // Frame: the bounding box is centred at the origin. With h = leg / sqrt(2) (half the
 // hypotenuse, also the depth of the right-angle edge below it): the hypotenuse is the plane
@@ -28,6 +27,16 @@ struct PrismParameters {
   T leg_mm = T(10.0);
   T length_mm = T(10.0);
 };
+
+// The prism's parameters in catalogue order (prism_cut_info).
+struct PrismValue {
+  enum : int { kLegMm, kLengthMm, kCount };
+};
+
+template <typename T>
+PrismParameters<T> prism_parameters(const CutValues<T>& v) {
+  return {v.values[PrismValue::kLegMm], v.values[PrismValue::kLengthMm]};
+}
 
 // Planes: hypotenuse, leg_a, leg_b, end_a, end_b.
 template <typename T>
@@ -48,7 +57,6 @@ std::vector<Plane<T>> prism_planes(const PrismParameters<T>& p) {
 }
 
 CutInfo prism_cut_info();
-PrismParameters<double> prism_parameters(const std::map<std::string, double>& parameters);
 std::vector<Facet> prism_facets(const PrismParameters<double>& parameters);
 
 }  // namespace facetlab::forward

@@ -8,8 +8,10 @@ namespace {
 
 constexpr double kCosSector = 0.92387953251128675613;  // cos 22.5 deg
 
-std::string parameter_place(const std::string& name, double value) {
-  return "parameter '" + name + "' = " + format_parameter_value(value);
+// A relation between parameters broken: one line naming the parameter and its value.
+[[noreturn]] void refuse(const std::string& name, double value, const std::string& problem) {
+  throw InputError(located("cut round_brilliant",
+                           "parameter '" + name + "' = " + format_parameter_value(value), problem));
 }
 
 // The smallest star length (fraction) whose tips lie below the table corners:
@@ -25,15 +27,17 @@ double minimum_star_fraction(double table_fraction) {
 // the chord; the facet's slope is (height of S or L above the girdle) / (horizontal distance
 // of S or L from the chord, measured along 11.25 deg).
 double girdle_dip_fraction(const RoundBrilliantParameters<double>& p) {
-  const double cos_eighth = std::cos(cut_detail::kPi / 16.0);  // cos 11.25 deg
-  const double r_table = p.table_fraction;                     // in units of R
+  const double cos_eighth = std::cos(kPi / 16.0);  // cos 11.25 deg
+  const double r_table = p.table_fraction;         // in units of R
   const double r_star =
       r_table * kCosSector + p.star_length_fraction * (1.0 - r_table * kCosSector);
   const double r_lower = 1.0 - p.lower_girdle_fraction;
-  const double upper_slope =
-      (1.0 - r_star * kCosSector) * std::tan(p.crown_angle_rad) / ((1.0 - r_star) * cos_eighth);
-  const double lower_slope = (1.0 - r_lower * kCosSector) * std::tan(p.pavilion_angle_rad) /
-                             ((1.0 - r_lower) * cos_eighth);
+  // The slope of the facets through a tip at radius r_tip on a tier of tilt angle_rad.
+  const auto slope = [&](double r_tip, double angle_rad) {
+    return (1.0 - r_tip * kCosSector) * std::tan(angle_rad) / ((1.0 - r_tip) * cos_eighth);
+  };
+  const double upper_slope = slope(r_star, p.crown_angle_rad);
+  const double lower_slope = slope(r_lower, p.pavilion_angle_rad);
   // In units of R; D = 2 R.
   return 0.5 * (upper_slope + lower_slope) * (1.0 - cos_eighth);
 }
@@ -50,10 +54,9 @@ CutInfo round_brilliant_cut_info() {
       {"girdle_diameter_mm", 5.0, "mm",
        "D: corner-to-corner width of the 16-gon girdle (the circle through its corners)",
        high_closed_range(0.0, 1000.0)},
-      {"crown_angle_deg", 34.5, "deg", "angle between each bezel and the girdle plane",
-       open_range(0.0, 90.0)},
-      {"pavilion_angle_deg", 40.75, "deg", "angle between each pavilion main and the girdle plane",
-       open_range(0.0, 90.0)},
+      tilt_parameter("crown_angle_deg", 34.5, "angle between each bezel and the girdle plane"),
+      tilt_parameter("pavilion_angle_deg", 40.75,
+                     "angle between each pavilion main and the girdle plane"),
       {"table_pct", 57.0, "%",
        "corner-to-corner width of the octagonal table (corners on the bezel axes), per cent of D",
        open_range(0.0, 100.0)},
@@ -80,65 +83,42 @@ CutInfo round_brilliant_cut_info() {
   return info;
 }
 
-void check_round_brilliant_parameters(const std::map<std::string, double>& parameters) {
-  const std::string cut = "cut round_brilliant";
-  const double table_pct = parameter_value(parameters, "table_pct");
-  const double star_pct = parameter_value(parameters, "star_length_pct");
+void check_round_brilliant_parameters(const CutValues<double>& values) {
+  using V = RoundBrilliantValue;
+  const double table_pct = values.values[V::kTablePct];
+  const double star_pct = values.values[V::kStarLengthPct];
   const double minimum_star_pct = 100.0 * minimum_star_fraction(table_pct / 100.0);
   if (!(star_pct > minimum_star_pct)) {
-    const std::string problem =
-        minimum_star_pct < 100.0
-            ? "must exceed " + format_parameter_value(minimum_star_pct) +
-                  " for table_pct = " + format_parameter_value(table_pct) +
-                  " (the star tips must lie below the table corners)"
-            : "no star length fits table_pct = " + format_parameter_value(table_pct) +
-                  " (the table must be narrower than " +
-                  format_parameter_value(100.0 * kCosSector) +
-                  " % for star tips below its corners)";
-    throw InputError(located(cut, parameter_place("star_length_pct", star_pct), problem));
+    refuse("star_length_pct", star_pct,
+           minimum_star_pct < 100.0
+               ? "must exceed " + format_parameter_value(minimum_star_pct) +
+                     " for table_pct = " + format_parameter_value(table_pct) +
+                     " (the star tips must lie below the table corners)"
+               : "no star length fits table_pct = " + format_parameter_value(table_pct) +
+                     " (the table must be narrower than " +
+                     format_parameter_value(100.0 * kCosSector) +
+                     " % for star tips below its corners)");
   }
-  const double lower_pct = parameter_value(parameters, "lower_girdle_pct");
-  const double culet_pct = parameter_value(parameters, "culet_pct");
+  const double lower_pct = values.values[V::kLowerGirdlePct];
+  const double culet_pct = values.values[V::kCuletPct];
   if (!(culet_pct < 100.0 - lower_pct)) {
-    throw InputError(located(
-        cut, parameter_place("culet_pct", culet_pct),
-        "must be below 100 - lower_girdle_pct = " + format_parameter_value(100.0 - lower_pct) +
-            " (the culet must stay above the lower girdle tips)"));
+    refuse("culet_pct", culet_pct,
+           "must be below 100 - lower_girdle_pct = " + format_parameter_value(100.0 - lower_pct) +
+               " (the culet must stay above the lower girdle tips)");
   }
-  const double girdle_facets = parameter_value(parameters, "girdle_facets");
+  const double girdle_facets = values.values[V::kGirdleFacets];
   if (girdle_facets != 16.0 && girdle_facets != 32.0) {
-    throw InputError(
-        located(cut, parameter_place("girdle_facets", girdle_facets), "must be 16 or 32"));
+    refuse("girdle_facets", girdle_facets, "must be 16 or 32");
   }
-  const RoundBrilliantParameters<double> p = round_brilliant_parameters(parameters);
-  const double girdle_pct = parameter_value(parameters, "girdle_thickness_pct");
+  const RoundBrilliantParameters<double> p = round_brilliant_parameters(values);
+  const double girdle_pct = values.values[V::kGirdleThicknessPct];
   const double dip_pct = 100.0 * girdle_dip_fraction(p);
   if (p.girdle_facets == 32 && !(girdle_pct > dip_pct)) {
-    throw InputError(located(
-        cut, parameter_place("girdle_thickness_pct", girdle_pct),
-        "must exceed " + format_parameter_value(dip_pct) +
-            " with 32 girdle facets (the upper and lower girdle facets dip that far between the "
-            "16 main and half points)"));
+    refuse("girdle_thickness_pct", girdle_pct,
+           "must exceed " + format_parameter_value(dip_pct) +
+               " with 32 girdle facets (the upper and lower girdle facets dip that far between "
+               "the 16 main and half points)");
   }
-}
-
-RoundBrilliantParameters<double> round_brilliant_parameters(
-    const std::map<std::string, double>& parameters) {
-  constexpr double kRadPerDeg = cut_detail::kPi / 180.0;
-  RoundBrilliantParameters<double> p;
-  p.girdle_diameter_mm = parameter_value(parameters, "girdle_diameter_mm");
-  p.crown_angle_rad = parameter_value(parameters, "crown_angle_deg") * kRadPerDeg;
-  p.pavilion_angle_rad = parameter_value(parameters, "pavilion_angle_deg") * kRadPerDeg;
-  p.table_fraction = parameter_value(parameters, "table_pct") / 100.0;
-  p.star_length_fraction = parameter_value(parameters, "star_length_pct") / 100.0;
-  p.lower_girdle_fraction = parameter_value(parameters, "lower_girdle_pct") / 100.0;
-  p.girdle_thickness_fraction = parameter_value(parameters, "girdle_thickness_pct") / 100.0;
-  p.culet_fraction = parameter_value(parameters, "culet_pct") / 100.0;
-  p.girdle_facets = p.girdle_thickness_fraction > 0.0
-                        ? static_cast<int>(parameter_value(parameters, "girdle_facets"))
-                        : 0;
-  p.with_culet = p.culet_fraction > 0.0;
-  return p;
 }
 
 std::vector<Facet> round_brilliant_facets(const RoundBrilliantParameters<double>& parameters) {

@@ -2,11 +2,10 @@
 
 #include <array>
 #include <cmath>
-#include <map>
-#include <string>
 #include <vector>
 
 #include "forward/cuts/cut_info.h"
+#include "forward/cuts/cut_values.h"
 #include "forward/cuts/plane.h"
 #include "forward/stone.h"
 
@@ -50,21 +49,58 @@ namespace facetlab::forward {
 //   them (the upper and lower girdle facets dip toward the added corners), and g must exceed
 //   that dip (make_cut checks).
 //
-// Defaults: crown 34.5 deg and pavilion 40.75 deg (Tolkowsky), table 57 %, star 50 %,
-// lower half 77 % (GIA-typical), D = 5 mm, no girdle, no culet.
+// Defaults (the catalogue's): crown 34.5 deg and pavilion 40.75 deg (Tolkowsky), table 57 %,
+// star 50 %, lower half 77 % (GIA-typical), D = 5 mm, no girdle, no culet.
 template <typename T>
 struct RoundBrilliantParameters {
-  T girdle_diameter_mm = T(5.0);
-  T crown_angle_rad = T(34.5 * cut_detail::kPi / 180.0);
-  T pavilion_angle_rad = T(40.75 * cut_detail::kPi / 180.0);
-  T table_fraction = T(0.57);
-  T star_length_fraction = T(0.50);
-  T lower_girdle_fraction = T(0.77);
+  T girdle_diameter_mm = T(0.0);
+  T crown_angle_rad = T(0.0);
+  T pavilion_angle_rad = T(0.0);
+  T table_fraction = T(0.0);
+  T star_length_fraction = T(0.0);
+  T lower_girdle_fraction = T(0.0);
   T girdle_thickness_fraction = T(0.0);  // of D; used only when girdle_facets > 0
   T culet_fraction = T(0.0);             // of D; used only with with_culet
   int girdle_facets = 0;                 // 0 (sharp girdle), 16 or 32
   bool with_culet = false;
 };
+
+// The brilliant's parameters in catalogue order (round_brilliant_cut_info).
+struct RoundBrilliantValue {
+  enum : int {
+    kGirdleDiameterMm,
+    kCrownAngleDeg,
+    kPavilionAngleDeg,
+    kTablePct,
+    kStarLengthPct,
+    kLowerGirdlePct,
+    kGirdleThicknessPct,
+    kGirdleFacets,
+    kCuletPct,
+    kCount
+  };
+};
+
+// The girdle facet count and the culet switch come from the layout values, so a fit keeps
+// the facet set.
+template <typename T>
+RoundBrilliantParameters<T> round_brilliant_parameters(const CutValues<T>& v) {
+  using V = RoundBrilliantValue;
+  RoundBrilliantParameters<T> p;
+  p.girdle_diameter_mm = v.values[V::kGirdleDiameterMm];
+  p.crown_angle_rad = radians_from_degrees(v.values[V::kCrownAngleDeg]);
+  p.pavilion_angle_rad = radians_from_degrees(v.values[V::kPavilionAngleDeg]);
+  p.table_fraction = fraction_from_percent(v.values[V::kTablePct]);
+  p.star_length_fraction = fraction_from_percent(v.values[V::kStarLengthPct]);
+  p.lower_girdle_fraction = fraction_from_percent(v.values[V::kLowerGirdlePct]);
+  p.girdle_thickness_fraction = fraction_from_percent(v.values[V::kGirdleThicknessPct]);
+  p.culet_fraction = fraction_from_percent(v.values[V::kCuletPct]);
+  p.girdle_facets = fraction_from_percent(v.layout[V::kGirdleThicknessPct]) > 0.0
+                        ? static_cast<int>(v.layout[V::kGirdleFacets])
+                        : 0;
+  p.with_culet = fraction_from_percent(v.layout[V::kCuletPct]) > 0.0;
+  return p;
+}
 
 // The defining points of a brilliant (see above), index k = 0..7.
 template <typename T>
@@ -83,7 +119,6 @@ struct RoundBrilliantPoints {
 
 template <typename T>
 RoundBrilliantPoints<T> round_brilliant_points(const RoundBrilliantParameters<T>& p) {
-  using cut_detail::kPi;
   using cut_detail::point_at;
   using std::tan;
   const double cos_sector = std::cos(kPi / 8.0);  // cos 22.5 deg
@@ -122,7 +157,6 @@ RoundBrilliantPoints<T> round_brilliant_points(const RoundBrilliantParameters<T>
 // girdle_1..16|32 (girdle_facets > 0), pavilion_1..8, lower_girdle_1..16, culet (with_culet).
 template <typename T>
 std::vector<Plane<T>> round_brilliant_planes(const RoundBrilliantParameters<T>& p) {
-  using cut_detail::kPi;
   using cut_detail::plane_through;
   using std::tan;
   const RoundBrilliantPoints<T> pt = round_brilliant_points(p);
@@ -175,11 +209,9 @@ CutInfo round_brilliant_cut_info();
 
 // Checks the relations between parameters that single ranges cannot express (star length
 // against table, culet against lower half length, girdle facet count, girdle against the dip
-// of 32 girdle facets); throws InputError naming the parameter. `parameters` is complete.
-void check_round_brilliant_parameters(const std::map<std::string, double>& parameters);
-
-RoundBrilliantParameters<double> round_brilliant_parameters(
-    const std::map<std::string, double>& parameters);
+// of 32 girdle facets); throws InputError naming the parameter. `values` are complete, in
+// catalogue order.
+void check_round_brilliant_parameters(const CutValues<double>& values);
 
 // "table", "bezel_1".."bezel_8", "star_1".."star_8", "upper_girdle_1".."upper_girdle_16",
 // "girdle_1".., "pavilion_1".."pavilion_8", "lower_girdle_1".."lower_girdle_16", "culet".
