@@ -99,6 +99,27 @@ TEST(CutModel, RefusesStonesItCannotFit) {
   EXPECT_THROW(cut_model_of(forward::make_cut("square", {}, glass()), options), InputError);
 }
 
+// Only the cuts the model fits: any other type, unknown or from the catalogue, is refused in
+// one line naming it and the cuts the model fits, never fitted as another cut.
+TEST(CutModel, RefusesUnknownAndUnsupportedCutTypes) {
+  for (const std::string type : {"emerald", "square", "prism"}) {
+    try {
+      fitted_cut_of(type);
+      ADD_FAILURE() << type << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "reconstruct --model cut: cut '" + type +
+                    "' cannot be fitted by its parameters (chaton and round_brilliant can): use "
+                    "--model facets");
+    }
+  }
+  forward::Stone emerald = forward::make_cut("chaton", {}, glass());
+  emerald.cut->type = "emerald";
+  EXPECT_THROW(cut_model_of(emerald, ReconstructOptions{}), InputError);
+  EXPECT_EQ(fitted_cut_of("chaton"), CutModel::Cut::kChaton);
+  EXPECT_EQ(fitted_cut_of("round_brilliant"), CutModel::Cut::kRoundBrilliant);
+}
+
 // The cut cost is the free-facet cost evaluated on the cut's planes: same pixel for every
 // beam of a chaton photo, and its derivative with respect to the crown angle is the
 // free-facet cost's derivatives chained with d(plane)/d(crown angle), computed here by
