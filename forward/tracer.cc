@@ -260,18 +260,15 @@ class Tracer {
     queue_inside(std::move(inside));
   }
 
-  // Scenes without polarisation: the same geometry with scalar R = (Rs + Rp) / 2.
+  // Scenes without polarisation: the same geometry with the unpolarised fluxes.
   static void unpolarise(const InterfaceResult<double>& event, double flux_w, Vector4* reflected,
                          Vector4* transmitted, Eigen::Matrix4d* m_reflected,
                          Eigen::Matrix4d* m_transmitted) {
-    const double r = event.fresnel.reflectance_unpolarised();
-    const double t = event.total_reflection ? 0.0 : 1.0 - r;
-    *reflected = Vector4(flux_w * r, 0, 0, 0);
-    *transmitted = Vector4(flux_w * t, 0, 0, 0);
-    *m_reflected = Eigen::Matrix4d::Zero();
-    (*m_reflected)(0, 0) = r;
-    *m_transmitted = Eigen::Matrix4d::Zero();
-    (*m_transmitted)(0, 0) = t;
+    const UnpolarisedEvent<double> u = unpolarised_event(event, flux_w);
+    *reflected = u.reflected_stokes;
+    *transmitted = u.transmitted_stokes;
+    *m_reflected = u.reflected_mueller;
+    *m_transmitted = u.transmitted_mueller;
   }
 
   double actual_flux(const InsideBeam& b) const {

@@ -58,6 +58,24 @@ Vec3<T> refracted_direction(const Vec3<T>& v, const Vec3<T>& n_toward_incident, 
   return eta_ratio * v + (eta_ratio * cos_incident - cos_transmitted) * n_toward_incident;
 }
 
+// The side a beam arrives from: the facet's unit normal turned toward the incident side
+// and cos(theta_i) >= 0, for a unit direction v and a unit normal n of either orientation.
+template <typename T>
+struct IncidentSide {
+  Vec3<T> n_toward_incident;
+  T cos_incident;
+};
+
+template <typename T>
+IncidentSide<T> incident_side(const Vec3<T>& v, const Vec3<T>& n) {
+  IncidentSide<T> side{n, T(-v.dot(n))};
+  if (side.cos_incident < T(0.0)) {  // v arrives on the side n points away from
+    side.cos_incident = -side.cos_incident;
+    side.n_toward_incident = -n;
+  }
+  return side;
+}
+
 // pbrt-style refraction: v is the unit propagation direction in the medium of index eta_i,
 // n the facet's unit normal of either orientation (the outward normal in facetlab), and
 // eta_o the index on the far side. Returns false on total internal reflection and leaves
@@ -65,16 +83,12 @@ Vec3<T> refracted_direction(const Vec3<T>& v, const Vec3<T>& n_toward_incident, 
 // angle (cos^2 theta_t == 0) the ray is totally reflected.
 template <typename T>
 bool Refract(const Vec3<T>& v, const Vec3<T>& n, const T& eta_i, const T& eta_o, Vec3<T>* v_t) {
-  T cos_incident = -v.dot(n);
-  Vec3<T> n_toward_incident = n;
-  if (cos_incident < T(0.0)) {  // v arrives on the side n points away from
-    cos_incident = -cos_incident;
-    n_toward_incident = -n;
-  }
-  const T cos2_t = cos2_transmitted(cos_incident, eta_i, eta_o);
+  const IncidentSide<T> side = incident_side(v, n);
+  const T cos2_t = cos2_transmitted(side.cos_incident, eta_i, eta_o);
   if (!(cos2_t > T(0.0))) return false;
   const T cos_transmitted = guarded_sqrt(cos2_t);
-  *v_t = refracted_direction(v, n_toward_incident, T(eta_i / eta_o), cos_incident, cos_transmitted);
+  *v_t = refracted_direction(v, side.n_toward_incident, T(eta_i / eta_o), side.cos_incident,
+                             cos_transmitted);
   return true;
 }
 

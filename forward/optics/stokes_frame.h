@@ -118,7 +118,7 @@ struct InterfaceResult {
   OutgoingBeam<T> transmitted;
 };
 
-// The geometry shared by the polarised and the unpolarised event.
+// The geometry of an interface event: the incident side and the indices on both sides.
 template <typename T>
 struct IncidenceGeometry {
   Vec3<T> n_toward_incident;  // unit normal on the incident side
@@ -132,15 +132,10 @@ struct IncidenceGeometry {
 template <typename T>
 IncidenceGeometry<T> incidence_geometry(const Vec3<T>& direction, const Vec3<T>& normal_outward,
                                         const T& n_inside, const T& n_outside, bool from_inside) {
+  const IncidentSide<T> side = incident_side(direction, normal_outward);
   IncidenceGeometry<T> g;
-  const T k_dot_n = direction.dot(normal_outward);
-  if (k_dot_n > T(0.0)) {
-    g.n_toward_incident = -normal_outward;
-    g.cos_incident = k_dot_n;
-  } else {
-    g.n_toward_incident = normal_outward;
-    g.cos_incident = -k_dot_n;
-  }
+  g.n_toward_incident = side.n_toward_incident;
+  g.cos_incident = side.cos_incident;
   g.n_incident = from_inside ? n_inside : n_outside;
   g.n_transmitted = from_inside ? n_outside : n_inside;
   return g;
@@ -185,37 +180,31 @@ InterfaceResult<T> interact(const Vec3<T>& direction, const Vec3<T>& s_axis, con
   return result;
 }
 
+// The fluxes of an interface event for scenes without polarisation: every beam is treated
+// as unpolarised at every interface, which is what "polarisation off" means (after one
+// reflection real light is partly polarised, so multi-bounce fluxes differ from the
+// polarised model). R = (R_s + R_p) / 2 and T = (T_s + T_p) / 2 are fresnel.h's, so T keeps
+// its relative precision at grazing incidence (1 - R would not) and R + T rounds to 1.
 template <typename T>
-struct UnpolarisedInterfaceResult {
-  bool total_reflection = false;
-  Vec3<T> reflected_direction = Vec3<T>::Zero();
-  Vec3<T> transmitted_direction = Vec3<T>::Zero();  // zero under total reflection
-  T reflectance = T(0.0);                           // flux fractions, sum to 1
-  T transmittance = T(0.0);
+struct UnpolarisedEvent {
+  T reflectance = T(0.0);                      // flux fractions, sum to 1
+  T transmittance = T(0.0);                    // 0 under total reflection
+  Vec4<T> reflected_stokes = Vec4<T>::Zero();  // (flux R, 0, 0, 0)
+  Vec4<T> transmitted_stokes = Vec4<T>::Zero();
+  Mat4<T> reflected_mueller = Mat4<T>::Zero();  // R in the (0, 0) entry only
+  Mat4<T> transmitted_mueller = Mat4<T>::Zero();
 };
 
-// The fast path for scenes without polarisation: the same geometry with the unpolarised
-// R = (R_s + R_p) / 2 and T = 1 - R. Every beam is treated as unpolarised at every
-// interface, which is what "polarisation off" means (after one reflection real light is
-// partly polarised, so multi-bounce fluxes differ from the polarised model).
 template <typename T>
-UnpolarisedInterfaceResult<T> interact_unpolarised(const Vec3<T>& direction,
-                                                   const Vec3<T>& normal_outward, const T& n_inside,
-                                                   const T& n_outside, bool from_inside) {
-  const IncidenceGeometry<T> g =
-      incidence_geometry(direction, normal_outward, n_inside, n_outside, from_inside);
-  const FresnelResult<T> f = fresnel(g.cos_incident, g.n_incident, g.n_transmitted);
-  UnpolarisedInterfaceResult<T> result;
-  result.total_reflection = f.total_reflection;
-  result.reflected_direction = Reflect(direction, normal_outward);
-  result.reflectance = f.reflectance_unpolarised();
-  result.transmittance = f.transmittance_unpolarised();
-  if (!f.total_reflection) {
-    result.transmitted_direction =
-        refracted_direction(direction, g.n_toward_incident, T(g.n_incident / g.n_transmitted),
-                            g.cos_incident, f.cos_transmitted);
-  }
-  return result;
+UnpolarisedEvent<T> unpolarised_event(const InterfaceResult<T>& event, const T& flux_w) {
+  UnpolarisedEvent<T> u;
+  u.reflectance = event.fresnel.reflectance_unpolarised();
+  u.transmittance = event.fresnel.transmittance_unpolarised();
+  u.reflected_stokes(0) = flux_w * u.reflectance;
+  u.transmitted_stokes(0) = flux_w * u.transmittance;
+  u.reflected_mueller(0, 0) = u.reflectance;
+  u.transmitted_mueller(0, 0) = u.transmittance;
+  return u;
 }
 
 }  // namespace facetlab::forward

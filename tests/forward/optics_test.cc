@@ -502,15 +502,43 @@ TEST(OpticsStokesFrame, UnpolarisedFastPathMatchesThePolarisedModel) {
   for (int trial = 0; trial < 500; ++trial) {
     const V3 normal = random_unit(rng), k = random_unit(rng);
     const bool from_inside = k.dot(normal) > 0.0;
-    const UnpolarisedInterfaceResult<double> u =
-        interact_unpolarised(k, normal, 2.42, 1.0, from_inside);
     const InterfaceResult<double> p =
         interact(k, default_s_axis(k), V4(1, 0, 0, 0), normal, 2.42, 1.0, from_inside);
-    EXPECT_EQ(u.total_reflection, p.total_reflection);
+    const UnpolarisedEvent<double> u = unpolarised_event(p, 1.0);
     EXPECT_NEAR(u.reflectance, p.reflected.stokes(0), 1e-15);
     EXPECT_NEAR(u.transmittance, p.transmitted.stokes(0), 1e-15);
     EXPECT_NEAR(u.reflectance + u.transmittance, 1.0, 4.5e-16);
-    EXPECT_NEAR((u.transmitted_direction - p.transmitted.direction).norm(), 0.0, 1e-15);
+    if (p.total_reflection) {
+      EXPECT_EQ(u.transmittance, 0.0);
+    }
+    EXPECT_EQ(u.reflected_stokes, V4(u.reflectance, 0, 0, 0));
+    EXPECT_EQ(u.transmitted_stokes, V4(u.transmittance, 0, 0, 0));
+    EXPECT_EQ(u.reflected_mueller(0, 0), u.reflectance);
+    EXPECT_EQ(u.transmitted_mueller(0, 0), u.transmittance);
+    EXPECT_EQ(u.reflected_mueller.cwiseAbs().sum(), u.reflectance);
+    EXPECT_EQ(u.transmitted_mueller.cwiseAbs().sum(), u.transmittance);
+  }
+}
+
+// Near 90 degrees T = (n2 cos_t / n1 cos_i) (t_s^2 + t_p^2) / 2 (eq. 5.15, 5.16) is of the
+// order of cos_i: the unpolarised event keeps it to a few ulps, where 1 - R would lose
+// all but log10(1 / cos_i) of its digits.
+TEST(OpticsStokesFrame, UnpolarisedTransmittanceKeepsItsPrecisionAtGrazingIncidence) {
+  const V3 normal(0, 0, 1);
+  for (double n2 : {1.2, 1.5, 2.42}) {
+    for (double cos_i : {1e-6, 1e-9, 1e-12}) {
+      const V3 k(std::sqrt((1.0 - cos_i) * (1.0 + cos_i)), 0.0, -cos_i);
+      const InterfaceResult<double> event =
+          interact(k, default_s_axis(k), V4(1, 0, 0, 0), normal, n2, 1.0, false);
+      const UnpolarisedEvent<double> u = unpolarised_event(event, 1.0);
+      const long double ci = cos_i, n = n2;
+      const long double ct = std::sqrt(1.0L - (1.0L - ci * ci) / (n * n));
+      const long double t_s = 2.0L * ci / (ci + n * ct), t_p = 2.0L * ci / (n * ci + ct);
+      const long double expected = n * ct / ci * (t_s * t_s + t_p * t_p) / 2.0L;
+      EXPECT_LT(std::abs(static_cast<double>((u.transmittance - expected) / expected)), 1e-14)
+          << "n2 " << n2 << " cos_i " << cos_i;
+      EXPECT_EQ(u.transmitted_stokes(0), u.transmittance);
+    }
   }
 }
 
