@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/math.h"
+
 namespace facetlab::forward {
 namespace {
-
-constexpr double kDegPerRad = 180.0 / M_PI;
 
 void add_tier(std::vector<TierAngle>& tiers, const std::string& group, double angle_deg) {
   for (auto& tier : tiers) {

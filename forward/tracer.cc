@@ -10,6 +10,7 @@
 #include "forward/optics/stokes_frame.h"
 #include "forward/stone_geometry.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
@@ -174,10 +175,10 @@ class Tracer {
       // Regular polygon with the disc's area: circumradius r sqrt(2 pi / (N sin(2 pi / N))).
       const int sides = std::max(3, scene_.model.circle_sides);
       const double circumradius =
-          input.radius_mm * std::sqrt(2.0 * M_PI / (sides * std::sin(2.0 * M_PI / sides)));
+          input.radius_mm * std::sqrt(2.0 * kPi / (sides * std::sin(2.0 * kPi / sides)));
       const Eigen::Vector2d c2 = beam_coordinates_mm(beam, center);
       for (int k = 0; k < sides; ++k) {
-        const double phi = 2.0 * M_PI * k / sides;
+        const double phi = 2.0 * kPi * k / sides;
         outline.push_back(c2 + circumradius * Eigen::Vector2d(std::cos(phi), std::sin(phi)));
       }
     } else {

@@ -3,7 +3,7 @@
 // One ray along a fixed facet path (thesis ch. 6: a leaf of the beam tree is a sequence of
 // facets and events), templated on the scalar so the fit differentiates it with ceres::Jet.
 // The optics are forward/optics/snell.h's, the very functions the tracer uses; this file
-// only adds the ray-plane steps between them.
+// only adds the ray-plane steps between them (forward/optics/ray_plane.h).
 //
 // Events follow the tracer (forward/trace_result.h): "R" is a reflection off the stone from
 // outside; otherwise "T", then one "R" per internal reflection, then "T" out. The path holds
@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "forward/cuts/plane.h"
+#include "forward/optics/ray_plane.h"
 #include "forward/optics/snell.h"
 #include "forward/stone.h"
 #include "util/vec.h"
@@ -60,10 +61,11 @@ forward::Plane<T> plane_in_rig(const forward::Plane<T>& plane_in_stone,
 // plane or the crossing lies behind it (the path cannot be followed by this ray).
 template <typename T>
 bool advance_to_plane(const forward::Plane<T>& plane, Ray<T>* ray) {
-  const T along = plane.normal.dot(ray->direction_in_rig);
-  if (!(along > T(0.0)) && !(along < T(0.0))) return false;
-  const T s = (plane.distance_mm - plane.normal.dot(ray->origin_in_rig)) / along;
-  if (s < T(-1e-9)) return false;
+  T s;
+  if (!forward::ray_plane_parameter(plane.normal, plane.distance_mm, ray->origin_in_rig,
+                                    ray->direction_in_rig, &s)) {
+    return false;
+  }
   ray->origin_in_rig += s * ray->direction_in_rig;
   return true;
 }

@@ -13,6 +13,7 @@
 #include <optional>
 #include <vector>
 
+#include "forward/optics/ray_plane.h"
 #include "forward/scene.h"
 #include "rig/camera_model.h"
 
@@ -56,7 +57,8 @@ inline const Eigen::Vector3d& stone_center_in_rig(const Rig& rig) {
 
 // ---- Templated maps (T = double or ceres::Jet); rig values enter as constants. ----
 
-// The first point where the ray origin + s direction (s > 0) meets the screen: the plane,
+// The first point where the ray origin + s direction (s ahead, forward/optics/ray_plane.h)
+// meets the screen: the plane,
 // or the nearer sphere crossing ahead (the far one from inside the sphere). False when the
 // ray runs parallel to the plane or away from it, or misses the sphere.
 template <typename T>
@@ -64,11 +66,12 @@ bool screen_point_from_ray(const forward::Screen& screen, const Vec3<T>& origin_
                            const Vec3<T>& direction_in_rig, Vec3<T>* point_in_rig) {
   using std::sqrt;
   if (screen.kind == forward::Screen::Kind::kPlane) {
-    const Vec3<T> normal = screen.normal_in_rig.cast<T>();
-    const T along = direction_in_rig.dot(normal);
-    if (!(along > 0.0) && !(along < 0.0)) return false;  // parallel (or not a number)
-    const T s = (screen.point_in_rig.cast<T>() - origin_in_rig).dot(normal) / along;
-    if (!(s > 0.0)) return false;
+    T s;
+    if (!forward::ray_plane_parameter_through_point<T>(screen.point_in_rig.cast<T>(),
+                                                       screen.normal_in_rig.cast<T>(),
+                                                       origin_in_rig, direction_in_rig, &s)) {
+      return false;
+    }
     *point_in_rig = origin_in_rig + s * direction_in_rig;
     return true;
   }

@@ -38,6 +38,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   mesh_export_test.cc
   optics_test.cc
   polygon2_test.cc
+  ray_plane_test.cc
   scene_json_test.cc
   stone_geometry_cgal_test.cc
   stone_geometry_test.cc

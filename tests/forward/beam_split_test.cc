@@ -14,13 +14,16 @@
 #include "util/error.h"
 // Reference for areas: CGAL, exactly (tests/forward/exact_polygons.h).
 #include "tests/forward/exact_polygons.h"
+#include "tests/forward/test_stones.h"
 
 namespace facetlab::forward {
 namespace {
 
+using test::cube;
 using test::exact_area;
 using test::exact_convex_hull;
 using test::exact_intersection_area;
+using test::octahedron;
 
 // Worst errors go into the test XML (--gtest_output=xml) in full precision.
 std::string scientific(double value) {
@@ -42,31 +45,6 @@ std::vector<Eigen::Vector2d> silhouette(const StoneGeometry& geometry, const Bea
 
 Facet facet(const std::string& name, const Eigen::Vector3d& normal, double distance_mm) {
   return {name, "side", normal.normalized(), distance_mm};
-}
-
-// Facet order +x, -x, +y, -y, +z, -z (indices 0..5).
-std::vector<Facet> cube(double half_side_mm) {
-  std::vector<Facet> f;
-  const char* names[] = {"+x", "-x", "+y", "-y", "+z", "-z"};
-  for (int axis = 0; axis < 3; ++axis) {
-    for (int sign : {1, -1}) {
-      Eigen::Vector3d n = Eigen::Vector3d::Zero();
-      n[axis] = sign;
-      f.push_back(facet(names[2 * axis + (sign < 0)], n, half_side_mm));
-    }
-  }
-  return f;
-}
-
-// |x| + |y| + |z| <= a; facet index 4 (sx < 0) + 2 (sy < 0) + (sz < 0).
-std::vector<Facet> octahedron(double a_mm) {
-  std::vector<Facet> f;
-  for (int sx : {1, -1})
-    for (int sy : {1, -1})
-      for (int sz : {1, -1})
-        f.push_back(facet("o" + std::to_string(f.size()), Eigen::Vector3d(sx, sy, sz),
-                          a_mm / std::sqrt(3.0)));
-  return f;
 }
 
 Eigen::Vector3d random_unit(std::mt19937_64& rng) {

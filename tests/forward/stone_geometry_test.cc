@@ -17,32 +17,11 @@
 namespace facetlab::forward {
 namespace {
 
+using test::cube;
+using test::octahedron;
+
 Facet facet(const std::string& name, Eigen::Vector3d normal, double distance_mm) {
   return {name, "side", normal.normalized(), distance_mm};
-}
-
-std::vector<Facet> cube(double half_side_mm) {
-  std::vector<Facet> f;
-  const char* names[] = {"+x", "-x", "+y", "-y", "+z", "-z"};
-  for (int axis = 0; axis < 3; ++axis) {
-    for (int sign : {1, -1}) {
-      Eigen::Vector3d n = Eigen::Vector3d::Zero();
-      n[axis] = sign;
-      f.push_back(facet(names[2 * axis + (sign < 0)], n, half_side_mm));
-    }
-  }
-  return f;
-}
-
-// Regular octahedron |x| + |y| + |z| <= a: the planes (+-1,+-1,+-1)/sqrt3 . x <= a/sqrt3.
-std::vector<Facet> octahedron(double a_mm) {
-  std::vector<Facet> f;
-  for (int sx : {1, -1})
-    for (int sy : {1, -1})
-      for (int sz : {1, -1})
-        f.push_back(facet("o" + std::to_string(f.size()), Eigen::Vector3d(sx, sy, sz),
-                          a_mm / std::sqrt(3.0)));
-  return f;
 }
 
 TEST(StoneGeometry, CubeCountsVolumeArea) {

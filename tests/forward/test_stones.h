@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "forward/stone.h"
+#include "util/math.h"
 
 namespace facetlab::forward::test {
 
@@ -25,13 +26,39 @@ inline std::vector<Facet> perturbed(std::vector<Facet> facets, double max_deg, d
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (Facet& f : facets) {
     const Eigen::Vector3d axis = f.normal_in_stone.unitOrthogonal();
-    const double turn_rad = max_deg * M_PI / 180.0 * unit(rng);
-    const double about_rad = M_PI * unit(rng);
+    const double turn_rad = max_deg * kPi / 180.0 * unit(rng);
+    const double about_rad = kPi * unit(rng);
     const Eigen::Vector3d tilt_axis = Eigen::AngleAxisd(about_rad, f.normal_in_stone) * axis;
     f.normal_in_stone = (Eigen::AngleAxisd(turn_rad, tilt_axis) * f.normal_in_stone).normalized();
     f.distance_mm += max_mm * unit(rng);
   }
   return facets;
+}
+
+// The cube |x|, |y|, |z| <= half_side_mm; facet order +x, -x, +y, -y, +z, -z (indices 0..5).
+inline std::vector<Facet> cube(double half_side_mm) {
+  std::vector<Facet> f;
+  const char* names[] = {"+x", "-x", "+y", "-y", "+z", "-z"};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int sign : {1, -1}) {
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      n[axis] = sign;
+      f.push_back(make_facet(names[2 * axis + (sign < 0)], "side", n, half_side_mm));
+    }
+  }
+  return f;
+}
+
+// The regular octahedron |x| + |y| + |z| <= a: the planes (+-1,+-1,+-1)/sqrt3 . x <= a/sqrt3;
+// facet index 4 (sx < 0) + 2 (sy < 0) + (sz < 0).
+inline std::vector<Facet> octahedron(double a_mm) {
+  std::vector<Facet> f;
+  for (int sx : {1, -1})
+    for (int sy : {1, -1})
+      for (int sz : {1, -1})
+        f.push_back(make_facet("o" + std::to_string(f.size()), "side", Eigen::Vector3d(sx, sy, sz),
+                               a_mm / std::sqrt(3.0)));
+  return f;
 }
 
 // The cube |x|,|y|,|z| <= 1 cut by the octahedron |x|+|y|+|z| <= 2: a cuboctahedron with
