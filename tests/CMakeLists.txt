@@ -29,6 +29,7 @@ endfunction()
 
 facetlab_test_binary(forward LINK facetlab_forward SOURCES
   absorption_test.cc
+  beam_split_random_test.cc
   beam_split_test.cc
   beam_tree_test.cc
   cuts_test.cc
@@ -36,13 +37,18 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   gemcad_asc_test.cc
   material_test.cc
   mesh_export_test.cc
-  optics_test.cc
+  fresnel_test.cc
+  mueller_test.cc
+  optics_jet_test.cc
+  optics_worked_example_test.cc
   polygon2_test.cc
   ray_plane_test.cc
   scene_json_test.cc
+  snell_test.cc
   stone_geometry_cgal_test.cc
   stone_geometry_test.cc
   stone_json_test.cc
+  stokes_frame_test.cc
   svg_drawing_test.cc
   trace_json_test.cc
   tracer_test.cc)
