@@ -10,6 +10,7 @@
 #include "forward/optics/stokes_frame.h"
 #include "forward/stone_geometry.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
@@ -174,10 +175,10 @@ class Tracer {
       // Regular polygon with the disc's area: circumradius r sqrt(2 pi / (N sin(2 pi / N))).
       const int sides = std::max(3, scene_.model.circle_sides);
       const double circumradius =
-          input.radius_mm * std::sqrt(2.0 * M_PI / (sides * std::sin(2.0 * M_PI / sides)));
+          input.radius_mm * std::sqrt(2.0 * kPi / (sides * std::sin(2.0 * kPi / sides)));
       const Eigen::Vector2d c2 = beam_coordinates_mm(beam, center);
       for (int k = 0; k < sides; ++k) {
-        const double phi = 2.0 * M_PI * k / sides;
+        const double phi = 2.0 * kPi * k / sides;
         outline.push_back(c2 + circumradius * Eigen::Vector2d(std::cos(phi), std::sin(phi)));
       }
     } else {
@@ -260,18 +261,15 @@ class Tracer {
     queue_inside(std::move(inside));
   }
 
-  // Scenes without polarisation: the same geometry with scalar R = (Rs + Rp) / 2.
+  // Scenes without polarisation: the same geometry with the unpolarised fluxes.
   static void unpolarise(const InterfaceResult<double>& event, double flux_w, Vector4* reflected,
                          Vector4* transmitted, Eigen::Matrix4d* m_reflected,
                          Eigen::Matrix4d* m_transmitted) {
-    const double r = event.fresnel.reflectance_unpolarised();
-    const double t = event.total_reflection ? 0.0 : 1.0 - r;
-    *reflected = Vector4(flux_w * r, 0, 0, 0);
-    *transmitted = Vector4(flux_w * t, 0, 0, 0);
-    *m_reflected = Eigen::Matrix4d::Zero();
-    (*m_reflected)(0, 0) = r;
-    *m_transmitted = Eigen::Matrix4d::Zero();
-    (*m_transmitted)(0, 0) = t;
+    const UnpolarisedEvent<double> u = unpolarised_event(event, flux_w);
+    *reflected = u.reflected_stokes;
+    *transmitted = u.transmitted_stokes;
+    *m_reflected = u.reflected_mueller;
+    *m_transmitted = u.transmitted_mueller;
   }
 
   double actual_flux(const InsideBeam& b) const {
