@@ -231,12 +231,7 @@ class Tracer {
     const Facet& facet = stone_.facets[piece.facet];
     const auto event =
         interact<double>(d, s_axis, stokes_w, facet.normal_in_stone, medium_.n_stone, 1.0, false);
-    Vector4 reflected = event.reflected.stokes;
-    Vector4 transmitted = event.transmitted.stokes;
-    Eigen::Matrix4d m_reflected = event.reflected.mueller;
-    Eigen::Matrix4d m_transmitted = event.transmitted.mueller;
-    if (!scene_.model.polarisation)
-      unpolarise(event, stokes_w[0], &reflected, &transmitted, &m_reflected, &m_transmitted);
+    auto [reflected, transmitted, m_reflected, m_transmitted] = event_light(event, stokes_w[0]);
 
     ++result_.beams_created;
     const int r_node = add_node(piece_node, 'R', piece.facet, event.reflected.direction, reflected,
@@ -261,15 +256,19 @@ class Tracer {
     queue_inside(std::move(inside));
   }
 
-  // Scenes without polarisation: the same geometry with the unpolarised fluxes.
-  static void unpolarise(const InterfaceResult<double>& event, double flux_w, Vector4* reflected,
-                         Vector4* transmitted, Eigen::Matrix4d* m_reflected,
-                         Eigen::Matrix4d* m_transmitted) {
+  // The Stokes vectors and Mueller matrices an interface event sends each way; a scene
+  // without polarisation gets the same geometry with the unpolarised fluxes.
+  struct EventLight {
+    Vector4 reflected, transmitted;
+    Eigen::Matrix4d m_reflected, m_transmitted;
+  };
+  EventLight event_light(const InterfaceResult<double>& event, double flux_w) const {
+    if (scene_.model.polarisation) {
+      return {event.reflected.stokes, event.transmitted.stokes, event.reflected.mueller,
+              event.transmitted.mueller};
+    }
     const UnpolarisedEvent<double> u = unpolarised_event(event, flux_w);
-    *reflected = u.reflected_stokes;
-    *transmitted = u.transmitted_stokes;
-    *m_reflected = u.reflected_mueller;
-    *m_transmitted = u.transmitted_mueller;
+    return {u.reflected_stokes, u.transmitted_stokes, u.reflected_mueller, u.transmitted_mueller};
   }
 
   double actual_flux(const InsideBeam& b) const {
@@ -342,12 +341,7 @@ class Tracer {
                                     Eigen::Matrix4d::Identity(), piece.area_mm2, false);
     const auto event = interact<double>(d, parent.s_axis_in_stone, arriving_w,
                                         facet.normal_in_stone, medium_.n_stone, 1.0, true);
-    Vector4 reflected = event.reflected.stokes;
-    Vector4 transmitted = event.transmitted.stokes;
-    Eigen::Matrix4d m_reflected = event.reflected.mueller;
-    Eigen::Matrix4d m_transmitted = event.transmitted.mueller;
-    if (!scene_.model.polarisation)
-      unpolarise(event, arriving_w[0], &reflected, &transmitted, &m_reflected, &m_transmitted);
+    auto [reflected, transmitted, m_reflected, m_transmitted] = event_light(event, arriving_w[0]);
     ++result_.beams_created;
 
     std::vector<int> facets = parent.facets;
