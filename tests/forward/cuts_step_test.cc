@@ -118,7 +118,7 @@ TEST(CutsVolume, SquareMatchesFrustumPlusPyramid) {
 
 // The square of thesis ch. 9.4.2: opposite upper facets, and opposite lower facets, meet at
 // 96 deg (the apex angle of the cross-section), the table side is 0.46 of the stone side.
-TEST(CutsVolume, SquareDefaultsAreTheSeedSquare) {
+TEST(CutsVolume, SquareDefaultsAreTheThesisSquare) {
   const Stone stone = cut("square");
   for (const char* tier : {"crown", "pavilion"}) {
     const Eigen::Vector3d a = facet_named(stone, std::string(tier) + "_1").normal_in_stone;
