@@ -13,6 +13,7 @@
 #include <random>
 
 #include "tests/vision/synthetic_photo.h"
+#include "util/math.h"
 #include "vision/protrusions.h"
 #include "vision/trace_detector.h"
 
@@ -29,7 +30,7 @@ const cv::Mat& twelve_megapixel_photo() {
     c.vignetting = 0.3;
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> x(20, 3980), y(20, 2980), log_flux(3.5, 7.5),
-        sigma(1.2, 3.0), angle(-M_PI, M_PI);
+        sigma(1.2, 3.0), angle(-facetlab::kPi, facetlab::kPi);
     std::vector<testing::Spot> spots;
     std::vector<testing::Streak> streaks;
     for (int i = 0; i < 300; ++i) {

@@ -13,6 +13,7 @@
 #include "forward/polygon2.h"
 #include "forward/stone_geometry.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
@@ -21,12 +22,12 @@ namespace {
 ConvexPolygon2 random_convex(std::mt19937_64& rng, int n) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<double> angle(n);
-  for (double& a : angle) a = 2 * M_PI * unit(rng);
+  for (double& a : angle) a = 2 * kPi * unit(rng);
   std::sort(angle.begin(), angle.end());
   angle.erase(std::unique(angle.begin(), angle.end()), angle.end());
   const Eigen::Vector2d center(unit(rng) - 0.5, unit(rng) - 0.5);
   const double a = 0.3 + unit(rng), b = 0.3 + unit(rng);
-  const Eigen::Rotation2Dd rotation(2 * M_PI * unit(rng));
+  const Eigen::Rotation2Dd rotation(2 * kPi * unit(rng));
   std::vector<Eigen::Vector2d> v;
   for (double t : angle)
     v.push_back(center + rotation * Eigen::Vector2d(a * std::cos(t), b * std::sin(t)));

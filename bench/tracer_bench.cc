@@ -13,6 +13,7 @@
 
 #include "forward/cuts.h"
 #include "forward/tracer.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
@@ -67,8 +68,8 @@ void BM_PrepareStone_OffDesign(benchmark::State& state, const std::string& type)
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (Facet& f : stone.facets) {
     const Eigen::Vector3d axis =
-        Eigen::AngleAxisd(M_PI * unit(rng), f.normal_in_stone) * f.normal_in_stone.unitOrthogonal();
-    f.normal_in_stone = Eigen::AngleAxisd(0.5 * M_PI / 180.0 * unit(rng), axis) * f.normal_in_stone;
+        Eigen::AngleAxisd(kPi * unit(rng), f.normal_in_stone) * f.normal_in_stone.unitOrthogonal();
+    f.normal_in_stone = Eigen::AngleAxisd(0.5 * kPi / 180.0 * unit(rng), axis) * f.normal_in_stone;
     f.distance_mm += 0.02 * unit(rng);
   }
   for (auto _ : state) benchmark::DoNotOptimize(prepare_stone(stone).faces.faces.data());

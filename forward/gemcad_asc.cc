@@ -38,11 +38,11 @@
 
 #include "forward/stone_geometry.h"
 #include "util/error.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDefaultRefractiveIndex = 1.54;
 // Real designs have a few hundred facets; the cap keeps a hostile file from asking the
 // exact polyhedron code for millions of planes.

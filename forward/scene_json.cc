@@ -7,13 +7,13 @@
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
 
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 // Geometric checks (polygon in the cross-section plane, s-axis perpendicular, rotation
 // orthonormal) allow 1e-9: far above double rounding of hand-typed 17-digit values, far
 // below anything a user means.

@@ -247,11 +247,7 @@ std::vector<SearchedFacet> facets_to_search(std::size_t facets,
                    : 0.0;
     if (predicted_per_facet[f] >= kShareMinBeams) shares.push_back(share[f]);
   }
-  double median_share = 0.0;
-  if (!shares.empty()) {
-    std::nth_element(shares.begin(), shares.begin() + shares.size() / 2, shares.end());
-    median_share = shares[shares.size() / 2];
-  }
+  const double median_share = shares.empty() ? 0.0 : upper_median_in_place(shares);
   std::vector<SearchedFacet> searched;
   for (std::size_t f = 0; f < facets; ++f) {
     const bool unseen = matched_per_facet[f] < kSeenTraces;
