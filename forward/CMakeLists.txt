@@ -11,10 +11,13 @@ add_library(facetlab_forward STATIC
   cuts/prism.cc
   cuts/round_brilliant.cc
   cuts/step_cut.cc
+  gear_tiers.cc
   gemcad_asc.cc
+  gemcad_asc_writer.cc
   material.cc
   mesh_export.cc
   polygon2.cc
+  proportions.cc
   scene_json.cc
   stone.cc
   stone_file.cc

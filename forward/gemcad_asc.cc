@@ -434,13 +434,6 @@ Eigen::Vector3d normal_of(const Tier& tier, double azimuth) {
   return normal.normalized();
 }
 
-std::string generated_name(const std::string& group, const Tier& tier, double index) {
-  char text[96];
-  std::snprintf(text, sizeof text, "%s_a%.2f_i%.10g", group.c_str(), std::abs(tier.angle_deg),
-                index);
-  return text;
-}
-
 // The name itself if free, else the first free of name_2, name_3, ...
 std::string unique_name(const std::string& name, std::set<std::string>& used) {
   std::string candidate = name;
@@ -464,8 +457,9 @@ std::vector<Facet> facets_of(const Design& design, const std::string& file) {
       facet.normal_in_stone = normal_of(tier, azimuth);
       // A culet is written with a negative distance; its plane is -z . x <= |d|.
       facet.distance_mm = std::abs(tier.angle_deg) == 0.0 ? std::abs(tier.distance) : tier.distance;
-      const std::string wanted =
-          entry.name.empty() ? generated_name(facet.group, tier, entry.index) : entry.name;
+      const std::string wanted = entry.name.empty()
+                                     ? gemcad_default_name(facet.group, tier.angle_deg, entry.index)
+                                     : entry.name;
       facet.name = unique_name(wanted, used_names);
       facets.push_back(facet);
     }
@@ -495,6 +489,12 @@ void scale_to_girdle_diameter(std::vector<Facet>& facets, const std::string& fil
 }
 
 }  // namespace
+
+std::string gemcad_default_name(const std::string& group, double angle_deg, double index) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%s_a%.2f_i%.10g", group.c_str(), std::abs(angle_deg), index);
+  return text;
+}
 
 Stone parse_gemcad_asc(const std::string& bytes, const std::string& file,
                        const AscOptions& options) {

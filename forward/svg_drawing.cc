@@ -209,9 +209,13 @@ std::string hidden_edges_svg(const Stone& stone, const StoneGeometry& geometry, 
   return out + "</g>\n";
 }
 
-// Shrinks a label to fit its polygon's box (sans-serif runs about 0.6 em per character), down
-// to 40 % of the normal size, so that names of small facets overlap their neighbours less.
-double label_font_px(const std::vector<Point2>& page, size_t characters, double font_px) {
+// A name shrunk below this fraction of the normal font size is hard to read: the facet gets a
+// number instead, and the drawing a key from numbers to names.
+constexpr double kReadableFraction = 0.7;
+
+// The font size at which a label fits its polygon's box (sans-serif runs about 0.6 em per
+// character), at most the normal size.
+double label_fit_px(const std::vector<Point2>& page, size_t characters, double font_px) {
   Point2 low = page.front();
   Point2 high = page.front();
   for (const Point2& p : page) {
@@ -223,11 +227,13 @@ double label_font_px(const std::vector<Point2>& page, size_t characters, double 
   const double fit_width =
       0.9 * (high[0] - low[0]) / (0.6 * static_cast<double>(std::max<size_t>(characters, 1)));
   const double fit_height = 0.8 * (high[1] - low[1]);
-  return std::max(0.4 * font_px, std::min({font_px, fit_width, fit_height}));
+  return std::min({font_px, fit_width, fit_height});
 }
 
+// Labels of the facets facing the view: the name where it fits at a readable size, else the
+// facet's number in the key (numbers run on across views; `key` collects "N name").
 std::string labels_svg(const Stone& stone, const StoneGeometry& geometry, const View& view,
-                       const Placement& placement, double font_px) {
+                       const Placement& placement, double font_px, std::vector<std::string>& key) {
   std::string out =
       "<g class=\"labels\" font-family=\"sans-serif\" fill=\"#102030\" "
       "text-anchor=\"middle\">\n";
@@ -239,9 +245,41 @@ std::string labels_svg(const Stone& stone, const StoneGeometry& geometry, const 
       page.push_back(placement.to_page(project(geometry.vertices_in_stone[v], view)));
     }
     const std::string& name = stone.facets[i].name;
-    out += text_element(centroid(page), label_font_px(page, name.size(), font_px), "dy=\"0.35em\"",
-                        name);
+    const double fit_px = label_fit_px(page, name.size(), font_px);
+    if (fit_px >= kReadableFraction * font_px) {
+      out += text_element(centroid(page), fit_px, "dy=\"0.35em\"", name);
+      continue;
+    }
+    key.push_back(std::to_string(key.size() + 1) + " " + name);
+    // A white halo keeps the number readable over the facet edges it overlaps.
+    out += text_element(centroid(page), kReadableFraction * font_px,
+                        "dy=\"0.35em\" class=\"key-number\" stroke=\"#ffffff\" "
+                        "stroke-width=\"2\" paint-order=\"stroke\"",
+                        std::to_string(key.size()));
   }
+  return out + "</g>\n";
+}
+
+// The key of numbered labels in columns, top-left at `origin_px`; its height in *height_px.
+std::string key_svg(const std::vector<std::string>& key, const Point2& origin_px, double width_px,
+                    double font_px, double* height_px) {
+  *height_px = 0.0;
+  if (key.empty()) return "";
+  size_t longest = 0;
+  for (const std::string& entry : key) longest = std::max(longest, entry.size());
+  const double column_px = (static_cast<double>(longest) + 3.0) * 0.6 * font_px;
+  const size_t columns = std::max<size_t>(1, static_cast<size_t>(width_px / column_px));
+  const size_t rows = (key.size() + columns - 1) / columns;
+  const double row_px = 1.3 * font_px;
+  std::string out = "<g id=\"label-key\" font-family=\"sans-serif\" fill=\"#102030\">\n";
+  out += text_element({origin_px[0], origin_px[1]}, font_px, "font-weight=\"bold\"",
+                      "Facets numbered in the views:");
+  for (size_t k = 0; k < key.size(); ++k) {
+    const Point2 at = {origin_px[0] + static_cast<double>(k / rows) * column_px,
+                       origin_px[1] + static_cast<double>(k % rows + 1) * row_px};
+    out += text_element(at, font_px, "", key[k]);
+  }
+  *height_px = static_cast<double>(rows + 1) * row_px;
   return out + "</g>\n";
 }
 
@@ -318,7 +356,32 @@ std::string format_svg_drawing(const Stone& stone, const StoneGeometry& geometry
   const double panel_height = std::max(tallest_mm * px_per_mm, 2.0 * font_px);
   const double panel_top = margin + title_px + 3.5 * font_px;
   const double scale_bar_y = panel_top + panel_height + 3.0 * font_px;
-  const double height = scale_bar_y + 2.0 * font_px + margin;
+  std::string views_svg;
+  std::vector<std::string> key;
+  for (size_t k = 0; k < views().size(); ++k) {
+    const View& view = views()[k];
+    const double left = margin + static_cast<double>(k) * (panel_width + gap);
+    Placement placement;
+    placement.px_per_mm = px_per_mm;
+    placement.view_center_mm = {0.5 * (extent[k].low[0] + extent[k].high[0]),
+                                0.5 * (extent[k].low[1] + extent[k].high[1])};
+    placement.page_center_px = {left + 0.5 * panel_width, panel_top + 0.5 * panel_height};
+    views_svg += text_element({left + 0.5 * panel_width, panel_top - 1.0 * font_px}, 1.2 * font_px,
+                              "class=\"caption\" font-family=\"sans-serif\" text-anchor=\"middle\"",
+                              view.caption);
+    views_svg += "<g id=\"" + std::string(view.id) + "\">\n";
+    views_svg += facet_polygons_svg(stone, geometry, view, placement);
+    if (view.dash_hidden_edges) views_svg += hidden_edges_svg(stone, geometry, view, placement);
+    views_svg += silhouette_svg(geometry, view, placement);
+    if (view.labelled && options.label_facets) {
+      views_svg += labels_svg(stone, geometry, view, placement, font_px, key);
+    }
+    views_svg += "</g>\n";
+  }
+  double key_height = 0.0;
+  const std::string key_text = key_svg(key, {margin, scale_bar_y + 3.0 * font_px},
+                                       width - 2.0 * margin, font_px, &key_height);
+  const double height = scale_bar_y + 2.0 * font_px + key_height + margin;
 
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n";
   out += "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" + px(width) +
@@ -329,27 +392,9 @@ std::string format_svg_drawing(const Stone& stone, const StoneGeometry& geometry
   out += text_element({margin, margin + title_px}, title_px,
                       "id=\"title\" font-family=\"sans-serif\" font-weight=\"bold\"",
                       title_text(stone, geometry));
-  for (size_t k = 0; k < views().size(); ++k) {
-    const View& view = views()[k];
-    const double left = margin + static_cast<double>(k) * (panel_width + gap);
-    Placement placement;
-    placement.px_per_mm = px_per_mm;
-    placement.view_center_mm = {0.5 * (extent[k].low[0] + extent[k].high[0]),
-                                0.5 * (extent[k].low[1] + extent[k].high[1])};
-    placement.page_center_px = {left + 0.5 * panel_width, panel_top + 0.5 * panel_height};
-    out += text_element({left + 0.5 * panel_width, panel_top - 1.0 * font_px}, 1.2 * font_px,
-                        "class=\"caption\" font-family=\"sans-serif\" text-anchor=\"middle\"",
-                        view.caption);
-    out += "<g id=\"" + std::string(view.id) + "\">\n";
-    out += facet_polygons_svg(stone, geometry, view, placement);
-    if (view.dash_hidden_edges) out += hidden_edges_svg(stone, geometry, view, placement);
-    out += silhouette_svg(geometry, view, placement);
-    if (view.labelled && options.label_facets) {
-      out += labels_svg(stone, geometry, view, placement, font_px);
-    }
-    out += "</g>\n";
-  }
+  out += views_svg;
   out += scale_bar_svg({margin, scale_bar_y}, px_per_mm, 0.8 * panel_width / px_per_mm, font_px);
+  out += key_text;
   out += "</svg>\n";
   return out;
 }

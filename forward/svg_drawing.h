@@ -8,8 +8,11 @@
 namespace facetlab::forward {
 
 struct SvgOptions {
-  double width_px = 900;     // whole drawing; height follows from the stone's proportions
-  bool label_facets = true;  // facet names at the polygon centroids of top and bottom view
+  double width_px = 900;  // whole drawing; height follows from the stone's proportions
+  // Facet names at the polygon centroids of top and bottom view. A name that would have to
+  // shrink below 70 % of the normal size to fit its facet is replaced by a number, and a key
+  // below the scale bar (<g id="label-key">) lists "N name" for every numbered facet.
+  bool label_facets = true;
 };
 
 // A technical drawing of the stone as SVG 1.1, three panels side by side at one common scale:

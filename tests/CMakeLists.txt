@@ -41,6 +41,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   cuts_template_test.cc
   exact_polygons.cc
   gemcad_asc_test.cc
+  gemcad_asc_writer_test.cc
   material_test.cc
   mesh_export_test.cc
   fresnel_test.cc
@@ -48,6 +49,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   optics_jet_test.cc
   optics_worked_example_test.cc
   polygon2_test.cc
+  proportions_test.cc
   ray_plane_test.cc
   scene_json_test.cc
   snell_test.cc

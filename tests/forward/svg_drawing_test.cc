@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "forward/cuts.h"
 #include "forward/stone_geometry.h"
 #include "tests/forward/test_stones.h"
 #include "util/error.h"
@@ -421,6 +422,43 @@ TEST(SvgDrawing, LabelsNameTheDrawnFacetsOrAreLeftOut) {
   EXPECT_TRUE(all_named(view(*bare, "top-view"), "text").empty());
   EXPECT_TRUE(all_named(view(*bare, "bottom-view"), "text").empty());
   EXPECT_EQ(all_named(view(*bare, "top-view"), "polygon").size(), 9u);
+}
+
+// A brilliant drawn small: its stars and girdle facets are too small for their names. Every
+// label is drawn at 70 % of the normal size or more; a facet whose name does not fit carries
+// a number, and the key maps each number, once, to that facet's name.
+TEST(SvgDrawing, SmallFacetsGetNumbersAndAKey) {
+  const Stone stone = make_cut("round_brilliant", {}, *named_material("crown_glass"));
+  const StoneGeometry g = geometry_of(stone);
+  SvgOptions options;
+  options.width_px = 600;
+  const auto root = parse_svg(format_svg_drawing(stone, g, options));
+  const double font_px = 600.0 / 90.0;
+  std::map<std::string, std::string> named;  // number -> facet name, from the key
+  const auto key = all_named(view(*root, "label-key"), "text");
+  ASSERT_GT(key.size(), 1u);
+  for (size_t k = 1; k < key.size(); ++k) {  // the first line is the key's heading
+    const std::string& entry = key[k]->text;
+    const size_t space = entry.find(' ');
+    ASSERT_NE(space, std::string::npos) << entry;
+    EXPECT_EQ(entry.substr(0, space), std::to_string(k));
+    EXPECT_TRUE(named.emplace(entry.substr(0, space), entry.substr(space + 1)).second);
+  }
+  size_t numbers = 0, names = 0;
+  for (const char* id : {"top-view", "bottom-view"}) {
+    for (const Element* text : all_named(view(*root, id), "text")) {
+      EXPECT_GE(std::stod(text->attributes.at("font-size")), 0.7 * font_px - 0.01) << text->text;
+      if (named.count(text->text)) {
+        ++numbers;
+      } else {
+        EXPECT_GE(stone.facet_index(text->text), 0) << text->text;
+        ++names;
+      }
+    }
+  }
+  EXPECT_EQ(numbers, named.size());
+  EXPECT_GT(names, 0u);  // the table and the bezels keep their names
+  for (const auto& [number, name] : named) EXPECT_GE(stone.facet_index(name), 0) << name;
 }
 
 TEST(SvgDrawing, EscapesSpecialCharactersInNames) {
