@@ -37,15 +37,23 @@ cv::Mat tone_map(const DetectionResult& result) {
   return colour;
 }
 
-void draw_legend(cv::Mat& image, int line_px, double font) {
+// The legend's band below the photo, so that it never hides a trace: 5 entries in 2 columns.
+int legend_band_px(int line_px, double font) {
   const int pad = line_px * 4;
   const int row = static_cast<int>(22 * font) + pad;
-  cv::rectangle(image, cv::Rect(pad, pad, static_cast<int>(330 * font) + 2 * pad, 6 * row),
-                cv::Scalar(0, 0, 0), cv::FILLED);
+  return 4 * row + 2 * pad;
+}
+
+// Draws the legend into the band that starts at row `top` of the canvas.
+void draw_legend(cv::Mat& canvas, int top, int line_px, double font) {
+  const int pad = line_px * 4;
+  const int row = static_cast<int>(22 * font) + pad;
+  const int column = std::max(canvas.cols / 2, 1);
+  canvas(cv::Rect(0, top, canvas.cols, canvas.rows - top)).setTo(cv::Scalar(0, 0, 0));
   auto entry = [&](int i, const cv::Scalar& colour, const std::string& text) {
-    const cv::Point at(2 * pad, pad + row * (i + 1) - pad / 2);
-    cv::circle(image, at - cv::Point(0, row / 4), row / 4, colour, line_px, cv::LINE_AA);
-    cv::putText(image, text, at + cv::Point(row / 2, 0), cv::FONT_HERSHEY_SIMPLEX, font,
+    const cv::Point at(2 * pad + (i / 3) * column, top + pad + row * (i % 3 + 1) - pad / 2);
+    cv::circle(canvas, at - cv::Point(0, row / 4), row / 4, colour, line_px, cv::LINE_AA);
+    cv::putText(canvas, text, at + cv::Point(row / 2, 0), cv::FONT_HERSHEY_SIMPLEX, font,
                 kTextColour, line_px, cv::LINE_AA);
   };
   entry(0, kTraceColour, "trace (id), circle = 3 size sigmas");
@@ -99,8 +107,10 @@ cv::Mat draw_overlay(const DetectionResult& result,
     }
   }
   draw_ignored(image, result, line_px);
-  draw_legend(image, line_px, font);
-  return image;
+  cv::Mat canvas(image.rows + legend_band_px(line_px, font), image.cols, image.type());
+  image.copyTo(canvas(cv::Rect(0, 0, image.cols, image.rows)));
+  draw_legend(canvas, image.rows, line_px, font);
+  return canvas;
 }
 
 std::string overlay_png(const DetectionResult& result,

@@ -84,11 +84,12 @@ TEST(DetectPhoto, JsonCarriesContractKeysAndRigMaps) {
   ASSERT_TRUE(hole.has_value());
   EXPECT_NEAR(hole->radius_px, 800.0 * 5 / 150 + 1, 1e-6);
   EXPECT_NEAR(hole->u, cx, 1e-9);
-  // The overlay encodes to a PNG of the photo's size.
+  // The overlay encodes to a PNG of the photo's width, with the legend in a band below it.
   const std::string png = overlay_png(result.detections, result.protrusions);
   const cv::Mat overlay =
       cv::imdecode(std::vector<uchar>(png.begin(), png.end()), cv::IMREAD_COLOR);
-  EXPECT_EQ(overlay.size(), stored.size());
+  EXPECT_EQ(overlay.cols, stored.cols);
+  EXPECT_GT(overlay.rows, stored.rows);
 }
 
 TEST(DetectPhoto, MaskedRegionIgnored) {
@@ -128,7 +129,8 @@ TEST(DetectPhoto, MaskedRegionIgnored) {
   // Anti-aliased lines blend with the grey below: compare channels, not levels.
   auto magenta = [](const cv::Vec3b& p) { return p[0] > p[1] + 60 && p[2] > p[1] + 60; };
   auto orange = [](const cv::Vec3b& p) { return p[2] > p[0] + 100 && p[1] > p[0] + 60; };
-  EXPECT_TRUE(colour_near(119, 100, magenta));  // below the legend box
+  EXPECT_TRUE(colour_near(119, 100, magenta));
+  EXPECT_TRUE(colour_near(119, 10, magenta));  // where a legend over the photo would sit
   EXPECT_TRUE(colour_near(70, 119, magenta));
   EXPECT_FALSE(colour_near(200, 100, magenta));
   ASSERT_TRUE(result.detections.hole.has_value());
@@ -140,6 +142,28 @@ TEST(DetectPhoto, MaskedRegionIgnored) {
                           static_cast<int>(std::lround(hole.v - hole.radius_px)), orange));
   EXPECT_FALSE(colour_near(static_cast<int>(std::lround(hole.u)),
                            static_cast<int>(std::lround(hole.v)), orange));
+}
+
+// A trace in the top-left corner, where a legend drawn over the photo would sit, keeps its
+// green circle: the legend has its own band below the photo.
+TEST(DetectPhoto, LegendLeavesCornerTracesVisible) {
+  testing::Camera c;
+  c.width = 320;
+  c.height = 240;
+  const rig::Rig rig = test_rig(c.width, c.height);
+  const std::vector<testing::Spot> spots = {{25.3, 22.6, 50000, 1.5}};
+  const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, spots), 5);
+  const DetectPhotoResult result = detect_photo(request_for(stored), rig);
+  const cv::Mat overlay = draw_overlay(result.detections, result.protrusions);
+  ASSERT_GT(overlay.rows, c.height);
+  int green = 0;  // circle pixels within 20 px of the trace, anti-aliased into the grey
+  for (int y = 5; y < 45; ++y) {
+    for (int x = 5; x < 45; ++x) {
+      const cv::Vec3b p = overlay.at<cv::Vec3b>(y, x);
+      green += p[1] > p[0] + 60 && p[1] > p[2] + 60;
+    }
+  }
+  EXPECT_GT(green, 10);
 }
 
 TEST(DetectPhoto, BadPhotosGiveOneLineMessages) {
