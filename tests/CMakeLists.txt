@@ -106,6 +106,8 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
   reconstruct_command_test.cc
   render_command_test.cc
   report_html_test.cc
+  report_layers_test.cc
+  stone_show_test.cc
   trace_command_test.cc)
 # The CLI tests run the binary itself.
 add_dependencies(facetlab_tools_tests facetlab)

@@ -7,6 +7,7 @@ add_library(facetlab_cli STATIC
   cli.cc
   compare_command.cc
   detect_command.cc
+  facet_table.cc
   file_names.cc
   fit_options.cc
   fit_summary.cc
@@ -16,11 +17,13 @@ add_library(facetlab_cli STATIC
   reconstruct_command.cc
   reconstruct_job.cc
   render_command.cc
+  report_background.cc
   report_format.cc
   report_html.cc
   report_plots.cc
   screen_plot.cc
   stone_command.cc
+  stone_proportions.cc
   trace_command.cc)
 target_include_directories(facetlab_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facetlab_cli PUBLIC facetlab_forward facetlab_rig facetlab_render

@@ -10,6 +10,7 @@
 #include "rig/rig_json.h"
 #include "tools/file_names.h"
 #include "tools/fit_summary.h"
+#include "tools/report_background.h"
 #include "tools/report_html.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
@@ -24,6 +25,16 @@ std::string default_title(const ReconstructJob& job) {
   std::string title = "facetlab reconstruct: " + job.stone + " from";
   for (const PhotoInput& p : job.photos) title += " " + p.path;
   return title;
+}
+
+// The photos behind the report's overlays; none for detections read from a file.
+std::vector<std::string> report_backgrounds(const ReconstructJob& job) {
+  std::vector<std::string> backgrounds;
+  for (const PhotoInput& photo : job.photos) {
+    const bool image = !ends_with_ignoring_case(photo.path, ".json");
+    backgrounds.push_back(image ? report_background_uri(read_text_file(photo.path)) : "");
+  }
+  return backgrounds;
 }
 
 }  // namespace
@@ -104,7 +115,8 @@ ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   output.result = inverse::reconstruct(cad, observations, job.options);
   output.fitted_json = dump_json(inverse::fitted_stone_json(output.result, job.options));
   output.report_html = inverse::reconstruct_report_html(
-      output.result, job.report_title.empty() ? default_title(job) : job.report_title);
+      output.result, job.report_title.empty() ? default_title(job) : job.report_title,
+      report_backgrounds(job));
   output.summary = inverse::format_fit_summary(output.result);
   return output;
 }

@@ -48,4 +48,17 @@ bool beyond_3_sigma(double deviation, double sigma) {
          std::abs(deviation) > 3.0 * sigma;
 }
 
+std::string cad_difference_html(int differing_facets, int facets) {
+  const std::string count = std::to_string(differing_facets) + " of " + std::to_string(facets);
+  if (differing_facets == 0) {
+    return count +
+           " facets differ from the CAD beyond 3\u03c3: the stone matches its design within "
+           "the fit's uncertainty";
+  }
+  return count +
+         " facets differ from the CAD beyond 3\u03c3: the stone as cut differs measurably from "
+         "its design (usual for a real stone; the fit itself is judged by its residuals). The "
+         "deviation table below lists by how much.";
+}
+
 }  // namespace facetlab::inverse::report

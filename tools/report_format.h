@@ -30,4 +30,9 @@ std::string with_sigma(double value, double sigma, int minimum_decimals, const c
 // A deviation is significant when it exceeds 3 sigma; with no usable sigma it cannot be.
 bool beyond_3_sigma(double deviation, double sigma);
 
+// The summary's line on facets beyond 3 sigma, worded as what it means: how many facets of
+// the measured stone differ measurably from the CAD design (a real stone usually does), not
+// a failure of the fit. HTML (escaped text).
+std::string cad_difference_html(int differing_facets, int facets);
+
 }  // namespace facetlab::inverse::report

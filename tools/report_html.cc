@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,12 +47,14 @@ std::string summary_html(const ReconstructResult& result) {
   out += summary_row("parameters", std::to_string(determined) + " determined by the photos, " +
                                        std::to_string(result.parameters.size() - determined) +
                                        " held at the CAD prior");
-  out += summary_row("facets beyond 3\u03c3", std::to_string(significant) + " of " +
-                                                  std::to_string(result.deviations.size()));
+  out += summary_row(
+      "differences from the CAD",
+      report::cad_difference_html(significant, static_cast<int>(result.deviations.size())));
   return out + "</table>\n</section>\n";
 }
 
-std::string photos_html(const ReconstructResult& result) {
+std::string photos_html(const ReconstructResult& result,
+                        const std::vector<std::string>& backgrounds) {
   std::string out = "<section id=\"photos\">\n<h2>Traces in the photos</h2>\n";
   if (result.photos.empty()) return out + "<p>No photos.</p>\n</section>\n";
   const double rms_px = report::residual_rms_px(result);
@@ -61,7 +64,13 @@ std::string photos_html(const ReconstructResult& result) {
     const Extent extent = report::overlay_extent(result, static_cast<int>(i));
     const double magnification =
         overlay_residual_magnification(rms_px, std::max(extent.width, extent.height));
-    out += "<figure>\n" + report::overlay_svg(result, static_cast<int>(i), extent, magnification);
+    report::OverlayLayers layers;
+    if (i < backgrounds.size()) layers.background_uri = backgrounds[i];
+    const std::optional<Extent> crowded =
+        report::crowded_window(result, static_cast<int>(i), extent);
+    if (crowded) layers.zoom_marker = *crowded;
+    out += "<div class=\"plots\">\n<figure>\n" +
+           report::overlay_svg(result, static_cast<int>(i), extent, magnification, layers);
     out += "<figcaption>Photo " + std::to_string(i + 1) + " (" +
            (sized ? std::to_string(photo.image_width_px) + " \u00d7 " +
                         std::to_string(photo.image_height_px) + " px"
@@ -74,7 +83,11 @@ std::string photos_html(const ReconstructResult& result) {
            std::to_string(photo.predicted_fitted_px.size()) +
            " predicted by the fitted stone; lines run from each matched detection toward its "
            "fitted prediction, magnified \u00d7" +
-           fixed(magnification, 0) + ".</figcaption>\n</figure>\n";
+           fixed(magnification, 0) + "." +
+           (layers.background_uri.empty() ? "" : " Behind them the photo, as a negative.") +
+           "</figcaption>\n</figure>\n";
+    if (crowded) out += report::zoom_figure_html(result, static_cast<int>(i), *crowded, layers);
+    out += "</div>\n";
   }
   return out + "</section>\n";
 }
@@ -159,6 +172,7 @@ td.few-traces { background: #fff1c2; font-weight: bold; }
 tr.held td { color: #888; font-style: italic; }
 figure { margin: 1em 0; }
 svg.overlay { width: 100%; max-width: 50em; height: auto; border: 1px solid #ccc; }
+svg.overlay-zoom { width: 24em; height: auto; border: 2px dashed #e08a00; }
 svg.scatter { width: 26em; height: auto; }
 svg.histogram { width: 32em; height: auto; }
 svg text { font-family: sans-serif; font-size: 12px; fill: #333; }
@@ -184,15 +198,17 @@ double overlay_residual_magnification(double rms_px, double image_size_px) {
   return std::clamp(nice, minimum, maximum);
 }
 
-std::string reconstruct_report_html(const ReconstructResult& result,
-                                    const std::string& title_text) {
+std::string reconstruct_report_html(const ReconstructResult& result, const std::string& title_text,
+                                    const std::vector<std::string>& photo_backgrounds) {
   const std::string title = title_text.empty() ? "facetlab reconstruction" : title_text;
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   out +=
       "<title>" + escaped(title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
   out += "<h1>" + escaped(title) + "</h1>\n";
+  // FIT STATUS GOES HERE: the fit's status (<section id="fit-status">), first after the title
+  // so that it is the first thing a reader sees; the browser check looks for it at the top.
   out += summary_html(result);
-  out += photos_html(result);
+  out += photos_html(result, photo_backgrounds);
   out += residuals_html(result);
   out += deviations_html(result);
   out += parameters_html(result);

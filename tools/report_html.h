@@ -4,6 +4,7 @@
 // tools/fit_summary.h gives the few lines for stdout.
 
 #include <string>
+#include <vector>
 
 #include "inverse/reconstruct.h"
 
@@ -33,6 +34,10 @@ double overlay_residual_magnification(double rms_px, double image_size_px);
 //   log         (<ol id="log">): one line per round.
 // All text (title, facet and parameter names, log lines) is escaped; bytes that are not
 // valid UTF-8 become U+FFFD. Non-finite numbers print as an en dash and are not drawn.
-std::string reconstruct_report_html(const ReconstructResult& result, const std::string& title);
+// photo_backgrounds: per photo, an image URI drawn behind its overlay (tools/
+// report_background.h); missing or empty entries draw none. A crowded part of an overlay
+// (report::crowded_window) is outlined and shown again, zoomed, beside it.
+std::string reconstruct_report_html(const ReconstructResult& result, const std::string& title,
+                                    const std::vector<std::string>& photo_backgrounds = {});
 
 }  // namespace facetlab::inverse

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tools/report_format.h"
+#include "tools/report_html.h"
 
 namespace facetlab::inverse::report {
 namespace {
@@ -120,6 +121,51 @@ Eigen::Vector2d residual_px(const TraceResidual& residual) {
   return residual.detected_px - residual.predicted_px;
 }
 
+// The photo under the traces, stretched over the image's pixels ([-0.5, w - 0.5) etc.).
+std::string photo_image_svg(const std::string& uri, const PhotoTraces& photo) {
+  return "<image class=\"photo\" x=\"-0.5\" y=\"-0.5\" width=\"" +
+         coordinate(photo.image_width_px) + "\" height=\"" + coordinate(photo.image_height_px) +
+         "\" preserveAspectRatio=\"none\" href=\"" + escaped(uri) + "\"/>\n";
+}
+
+// Pixel coordinates along the top (u) and left (v) edges, drawn inside the image so that the
+// viewBox stays the image itself; labels on a white halo to stay readable over the photo.
+std::string image_axes_svg(const Extent& extent, double unit) {
+  const double font = 3.2 * unit;
+  // An inline style, so that the page's text size for plots does not shrink it.
+  const std::string text_style = " style=\"font-size:" + coordinate(font) +
+                                 "px\" stroke=\"#fff\" stroke-width=\"" + coordinate(0.5 * unit) +
+                                 "\" paint-order=\"stroke\"";
+  const std::string tick_style = "stroke=\"#444\" stroke-width=\"" + coordinate(0.3 * unit) + "\"";
+  std::string out = "<g class=\"axes\">\n";
+  const Ticks u = nice_ticks(extent.left, extent.left + extent.width, 8, 1e-9);
+  for (double at : u.positions) {
+    out += svg_line(at, extent.top, at, extent.top + 2.0 * unit, tick_style);
+    if (at - extent.left > 8.0 * unit) {
+      out +=
+          svg_text(at, extent.top + 2.5 * unit + font, "middle", fixed(at, u.decimals), text_style);
+    }
+  }
+  const Ticks v = nice_ticks(extent.top, extent.top + extent.height, 8, 1e-9);
+  for (double at : v.positions) {
+    out += svg_line(extent.left, at, extent.left + 2.0 * unit, at, tick_style);
+    if (at - extent.top > 8.0 * unit) {
+      out += svg_text(extent.left + 2.5 * unit, at + 0.35 * font, "start", fixed(at, v.decimals),
+                      text_style);
+    }
+  }
+  out += svg_text(extent.left + 2.5 * unit, extent.top + 2.5 * unit + font, "start", "u, v (px)",
+                  text_style + " font-weight=\"bold\"");
+  return out + "</g>\n";
+}
+
+std::string zoom_marker_svg(const Extent& zoom, double unit) {
+  return "<rect class=\"zoom-marker\" x=\"" + coordinate(zoom.left) + "\" y=\"" +
+         coordinate(zoom.top) + "\" width=\"" + coordinate(zoom.width) + "\" height=\"" +
+         coordinate(zoom.height) + "\" fill=\"none\" stroke=\"#e08a00\" stroke-width=\"" +
+         coordinate(0.5 * unit) + "\" stroke-dasharray=\"" + coordinate(2.0 * unit) + "\"/>\n";
+}
+
 }  // namespace
 
 std::vector<const TraceResidual*> finite_residuals(const ReconstructResult& result) {
@@ -166,17 +212,22 @@ double residual_rms_px(const ReconstructResult& result) {
 }
 
 std::string overlay_svg(const ReconstructResult& result, int photo_index, const Extent& extent,
-                        double magnification) {
+                        double magnification, const OverlayLayers& layers) {
   const PhotoTraces& photo = result.photos[photo_index];
   // Marker sizes follow the image, so a 500-pixel and a 4000-pixel photo look alike.
   const double unit = std::max(extent.width, extent.height) / 200.0;
-  std::string out = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"overlay\" viewBox=\"" +
-                    coordinate(extent.left) + " " + coordinate(extent.top) + " " +
-                    coordinate(extent.width) + " " + coordinate(extent.height) +
-                    "\" role=\"img\">\n";
+  std::string out = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"" +
+                    escaped(layers.css_class) + "\" viewBox=\"" + coordinate(extent.left) + " " +
+                    coordinate(extent.top) + " " + coordinate(extent.width) + " " +
+                    coordinate(extent.height) + "\" role=\"img\">\n";
   out += "<rect x=\"" + coordinate(extent.left) + "\" y=\"" + coordinate(extent.top) +
          "\" width=\"" + coordinate(extent.width) + "\" height=\"" + coordinate(extent.height) +
          "\" fill=\"#f6f6f6\" stroke=\"#999\" stroke-width=\"" + coordinate(unit * 0.3) + "\"/>\n";
+  if (!layers.background_uri.empty() && photo.image_width_px > 0 && photo.image_height_px > 0) {
+    out += photo_image_svg(layers.background_uri, photo);
+  }
+  if (layers.axes) out += image_axes_svg(extent, unit);
+  if (layers.zoom_marker.width > 0.0) out += zoom_marker_svg(layers.zoom_marker, unit);
 
   out += "<g class=\"detected\" fill=\"#1f5fbf\">\n";
   for (const Eigen::Vector2d& p : photo.detected_px) {
@@ -221,6 +272,60 @@ std::string overlay_svg(const ReconstructResult& result, int photo_index, const 
            coordinate(unit * 0.25) + "\" d=\"" + lines + "\"/>\n";
   }
   return out + "</svg>\n";
+}
+
+std::optional<Extent> crowded_window(const ReconstructResult& result, int photo_index,
+                                     const Extent& extent) {
+  const PhotoTraces& photo = result.photos[photo_index];
+  std::vector<Eigen::Vector2d> points;  // every marker the overlay draws
+  for (const auto* list :
+       {&photo.detected_px, &photo.predicted_cad_px, &photo.predicted_fitted_px}) {
+    for (const Eigen::Vector2d& p : *list) {
+      if (finite(p)) points.push_back(p);
+    }
+  }
+  const double side = std::max(extent.width, extent.height) / 5.0;
+  const double expected =
+      static_cast<double>(points.size()) * side * side / (extent.width * extent.height);
+  // Windows centred on each trace: the densest of them is close to the densest overall.
+  int best = 0;
+  Eigen::Vector2d best_centre = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& centre : points) {
+    int inside = 0;
+    for (const Eigen::Vector2d& p : points) {
+      inside += (p - centre).cwiseAbs().maxCoeff() <= 0.5 * side;
+    }
+    if (inside > best) {
+      best = inside;
+      best_centre = centre;
+    }
+  }
+  if (best < 6 || best < 3.0 * expected) return std::nullopt;
+  Extent window;
+  window.width = window.height = side;
+  // Kept inside the extent, so the inset shows no empty margin beyond the image.
+  window.left = std::clamp(best_centre.x() - 0.5 * side, extent.left,
+                           extent.left + std::max(0.0, extent.width - side));
+  window.top = std::clamp(best_centre.y() - 0.5 * side, extent.top,
+                          extent.top + std::max(0.0, extent.height - side));
+  return window;
+}
+
+std::string zoom_figure_html(const ReconstructResult& result, int photo_index, const Extent& window,
+                             const OverlayLayers& layers) {
+  OverlayLayers zoomed = layers;
+  zoomed.zoom_marker = Extent{0.0, 0.0, 0.0, 0.0};
+  zoomed.css_class = "overlay-zoom";
+  const double magnification = overlay_residual_magnification(
+      residual_rms_px(result), std::max(window.width, window.height));
+  const Extent whole = overlay_extent(result, photo_index);
+  const double zoom = std::max(whole.width, whole.height) / std::max(window.width, window.height);
+  return "<figure>\n" + overlay_svg(result, photo_index, window, magnification, zoomed) +
+         "<figcaption>The most crowded part, zoomed \u00d7" + fixed(zoom, 0) + ": u " +
+         fixed(window.left, 0) + "\u2013" + fixed(window.left + window.width, 0) + ", v " +
+         fixed(window.top, 0) + "\u2013" + fixed(window.top + window.height, 0) +
+         " px (dashed orange frame in the photo); residual lines magnified \u00d7" +
+         fixed(magnification, 0) + ".</figcaption>\n</figure>\n";
 }
 
 std::string scatter_svg(const ReconstructResult& result) {

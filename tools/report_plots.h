@@ -3,6 +3,7 @@
 // The report's SVG drawings: the per-photo overlay of the traces, the scatter of the
 // residuals and the histogram of their magnitudes (tools/report_html.h says what each shows).
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,10 +24,33 @@ std::vector<const TraceResidual*> finite_residuals(const ReconstructResult& resu
 // Root mean square of |detected - predicted| over the drawable residuals; 0 when there are none.
 double residual_rms_px(const ReconstructResult& result);
 
+// What an overlay draws besides the traces.
+struct OverlayLayers {
+  // The photo behind the traces, an image URI (data:image/...;base64,...) covering the
+  // whole image; empty for none.
+  std::string background_uri;
+  // A region another figure shows zoomed in, outlined; none when width <= 0.
+  Extent zoom_marker{0.0, 0.0, 0.0, 0.0};
+  // Ticks with pixel coordinates (u right, v down) along the top and left edges.
+  bool axes = true;
+  std::string css_class = "overlay";
+};
+
 // <svg class="overlay">: one photo's detected, CAD and fitted traces, with each matched
-// residual drawn `magnification` times longer.
+// residual drawn `magnification` times longer, over the layers asked for.
 std::string overlay_svg(const ReconstructResult& result, int photo_index, const Extent& extent,
-                        double magnification);
+                        double magnification, const OverlayLayers& layers = {});
+
+// The square of a fifth of the extent's larger side holding the most markers of the photo
+// (detected, CAD and fitted traces), when it holds at least 6 and at least 3 times as many as
+// the same area would on average: the crowded part a zoomed inset shows. Nothing otherwise.
+std::optional<Extent> crowded_window(const ReconstructResult& result, int photo_index,
+                                     const Extent& extent);
+
+// <figure> with the crowded window of the photo's overlay (class "overlay-zoom") at its own
+// scale, and a caption naming the window and its magnification.
+std::string zoom_figure_html(const ReconstructResult& result, int photo_index, const Extent& window,
+                             const OverlayLayers& layers);
 
 // <svg class="scatter">: detected - fitted, du against dv in px, with the RMS circle.
 std::string scatter_svg(const ReconstructResult& result);

@@ -8,11 +8,15 @@
 #include <sstream>
 
 #include "forward/cuts.h"
+#include "forward/gear_tiers.h"
+#include "forward/gemcad_asc.h"
 #include "forward/mesh_export.h"
 #include "forward/stone_file.h"
 #include "forward/stone_geometry.h"
 #include "forward/stone_summary.h"
 #include "forward/svg_drawing.h"
+#include "tools/facet_table.h"
+#include "tools/stone_proportions.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
@@ -96,8 +100,8 @@ nlohmann::json summary_json(const forward::StoneSummary& s) {
           {"tiny_facets", s.tiny_facets}};
 }
 
-// Writes the stone in the format OUT's extension names.
-void write_stone_as(const Stone& stone, const std::string& out_path) {
+// Writes the stone in the format OUT's extension names (.asc on an index gear of `gear` teeth).
+void write_stone_as(const Stone& stone, const std::string& out_path, int gear = 96) {
   const std::string ext = lower_extension(out_path);
   if (ext == ".json") {
     forward::write_stone_file(stone, out_path);
@@ -110,9 +114,14 @@ void write_stone_as(const Stone& stone, const std::string& out_path) {
     write_file_atomically(out_path, forward::format_ply(stone, geometry));
   } else if (ext == ".svg") {
     write_file_atomically(out_path, forward::format_svg_drawing(stone, geometry));
+  } else if (ext == ".asc") {
+    forward::AscWriteOptions options;
+    options.gear = gear;
+    write_file_atomically(out_path, forward::format_gemcad_asc(stone, geometry, out_path, options));
   } else {
-    throw InputError(located(
-        out_path, "", "unknown output extension '" + ext + "' (use .json, .obj, .ply or .svg)"));
+    throw InputError(
+        located(out_path, "",
+                "unknown output extension '" + ext + "' (use .json, .asc, .obj, .ply or .svg)"));
   }
 }
 
@@ -215,29 +224,46 @@ void add_show(CLI::App& stone) {
   show->add_option("file", *file, "Stone JSON or GemCad .asc")->required();
   show->add_option("--girdle-diameter-mm", *girdle, "Real size for a GemCad design (default 10)");
   show->add_flag("--json", *as_json, "Print the summary as JSON");
+  auto gear = std::make_shared<int>(96);
+  auto tolerances = std::make_shared<std::string>();
+  show->add_option("--gear", *gear, "Index gear of the facet table (teeth)")->capture_default_str();
+  show->add_option("--tolerances", *tolerances,
+                   "Tolerance file: pass/fail of each proportion (docs/proportions.md)");
   show->callback([=] {
     const Stone s = forward::read_stone_file(*file, asc_options(*girdle));
-    const auto summary = forward::summarize_stone(s, forward::compute_geometry(s.facets, *file));
+    const forward::StoneGeometry geometry = forward::compute_geometry(s.facets, *file);
+    const auto summary = forward::summarize_stone(s, geometry);
+    forward::GearTierOptions tier_options;
+    tier_options.gear = *gear;
+    const auto tiers = forward::gear_tiers(s, tier_options, "--gear");
+    const StoneProportionsReport proportions =
+        stone_proportions_report(s, geometry, *file, *tolerances);
     if (*as_json) {
-      std::cout << dump_json(summary_json(summary));
+      nlohmann::json document = summary_json(summary);
+      document["facet_table"] = facet_table_json(tiers, *gear);
+      document["proportions"] = proportions.json;
+      std::cout << dump_json(document);
     } else {
-      std::cout << summary_text(s, summary);
+      std::cout << summary_text(s, summary) << facet_table_text(tiers, *gear) << proportions.text;
     }
   });
 }
 
 void add_convert(CLI::App& stone) {
   auto* convert = stone.add_subcommand(
-      "convert", "Convert a stone between .json/.asc and .json/.obj/.ply/.svg");
+      "convert", "Convert a stone between .json/.asc and .json/.asc/.obj/.ply/.svg");
   auto in = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto girdle = std::make_shared<double>(0.0);
   convert->add_option("in", *in, "Stone JSON or GemCad .asc")->required();
-  convert->add_option("out", *out, "Output: .json, .obj, .ply or .svg")->required();
+  convert->add_option("out", *out, "Output: .json, .asc, .obj, .ply or .svg")->required();
   convert->add_option("--girdle-diameter-mm", *girdle,
                       "Real size for a GemCad design (default 10)");
+  auto gear = std::make_shared<int>(96);
+  convert->add_option("--gear", *gear, "Index gear (teeth) of a written .asc")
+      ->capture_default_str();
   convert->callback([=] {
-    write_stone_as(forward::read_stone_file(*in, asc_options(*girdle)), *out);
+    write_stone_as(forward::read_stone_file(*in, asc_options(*girdle)), *out, *gear);
     std::cerr << "wrote " << *out << "\n";
   });
 }
