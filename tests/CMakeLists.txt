@@ -105,6 +105,7 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
   polar_plot_test.cc
   reconstruct_command_test.cc
   render_command_test.cc
+  report_browser_test.cc
   report_html_test.cc
   report_layers_test.cc
   stone_show_test.cc
