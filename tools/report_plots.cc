@@ -121,11 +121,12 @@ Eigen::Vector2d residual_px(const TraceResidual& residual) {
   return residual.detected_px - residual.predicted_px;
 }
 
-// The photo under the traces, stretched over the image's pixels ([-0.5, w - 0.5) etc.).
+// The photo under the traces, stretched over the image's pixels ([-0.5, w - 0.5) etc.), at
+// half opacity so that the markers stand out on its traces.
 std::string photo_image_svg(const std::string& uri, const PhotoTraces& photo) {
   return "<image class=\"photo\" x=\"-0.5\" y=\"-0.5\" width=\"" +
          coordinate(photo.image_width_px) + "\" height=\"" + coordinate(photo.image_height_px) +
-         "\" preserveAspectRatio=\"none\" href=\"" + escaped(uri) + "\"/>\n";
+         "\" preserveAspectRatio=\"none\" opacity=\"0.5\" href=\"" + escaped(uri) + "\"/>\n";
 }
 
 // Pixel coordinates along the top (u) and left (v) edges, drawn inside the image so that the
@@ -215,7 +216,8 @@ std::string overlay_svg(const ReconstructResult& result, int photo_index, const 
                         double magnification, const OverlayLayers& layers) {
   const PhotoTraces& photo = result.photos[photo_index];
   // Marker sizes follow the image, so a 500-pixel and a 4000-pixel photo look alike.
-  const double unit = std::max(extent.width, extent.height) / 200.0;
+  const double unit = layers.marker_unit_px > 0.0 ? layers.marker_unit_px
+                                                  : std::max(extent.width, extent.height) / 200.0;
   std::string out = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"" +
                     escaped(layers.css_class) + "\" viewBox=\"" + coordinate(extent.left) + " " +
                     coordinate(extent.top) + " " + coordinate(extent.width) + " " +
@@ -316,6 +318,9 @@ std::string zoom_figure_html(const ReconstructResult& result, int photo_index, c
   OverlayLayers zoomed = layers;
   zoomed.zoom_marker = Extent{0.0, 0.0, 0.0, 0.0};
   zoomed.css_class = "overlay-zoom";
+  // Markers half the overview's size in image pixels, so the crowded ones come apart.
+  const Extent whole_extent = overlay_extent(result, photo_index);
+  zoomed.marker_unit_px = 0.5 * std::max(whole_extent.width, whole_extent.height) / 200.0;
   const double magnification = overlay_residual_magnification(
       residual_rms_px(result), std::max(window.width, window.height));
   const Extent whole = overlay_extent(result, photo_index);

@@ -34,6 +34,8 @@ struct OverlayLayers {
   // Ticks with pixel coordinates (u right, v down) along the top and left edges.
   bool axes = true;
   std::string css_class = "overlay";
+  // Marker size in image pixels per 1/200 of the view; 0: the view's larger side / 200.
+  double marker_unit_px = 0.0;
 };
 
 // <svg class="overlay">: one photo's detected, CAD and fitted traces, with each matched

@@ -103,7 +103,7 @@ TEST(ReportLayers, PhotoAxesAndInsetInTheReport) {
   // The first photo's overlay and its inset carry the photo; the second photo has none.
   EXPECT_EQ(count_of(html,
                      "<image class=\"photo\" x=\"-0.5\" y=\"-0.5\" width=\"2000.00\" "
-                     "height=\"1500.00\" preserveAspectRatio=\"none\" "
+                     "height=\"1500.00\" preserveAspectRatio=\"none\" opacity=\"0.5\" "
                      "href=\"data:image/png;base64,AAAA\"/>"),
             2u);
   EXPECT_EQ(count_of(html, "class=\"overlay-zoom\""), 1u);
