@@ -66,6 +66,7 @@ std::string photos_html(const ReconstructResult& result,
         overlay_residual_magnification(rms_px, std::max(extent.width, extent.height));
     report::OverlayLayers layers;
     if (i < backgrounds.size()) layers.background_uri = backgrounds[i];
+    layers.background_id = "photo-" + std::to_string(i + 1);
     const std::optional<Extent> crowded =
         report::crowded_window(result, static_cast<int>(i), extent);
     if (crowded) layers.zoom_marker = *crowded;

@@ -123,8 +123,14 @@ Eigen::Vector2d residual_px(const TraceResidual& residual) {
 
 // The photo under the traces, stretched over the image's pixels ([-0.5, w - 0.5) etc.), at
 // half opacity so that the markers stand out on its traces.
-std::string photo_image_svg(const std::string& uri, const PhotoTraces& photo) {
-  return "<image class=\"photo\" x=\"-0.5\" y=\"-0.5\" width=\"" +
+std::string photo_image_svg(const OverlayLayers& layers, const PhotoTraces& photo) {
+  if (layers.background_by_reference) {
+    return "<use class=\"photo\" href=\"#" + escaped(layers.background_id) + "\"/>\n";
+  }
+  const std::string id =
+      layers.background_id.empty() ? "" : " id=\"" + escaped(layers.background_id) + "\"";
+  const std::string& uri = layers.background_uri;
+  return "<image class=\"photo\"" + id + " x=\"-0.5\" y=\"-0.5\" width=\"" +
          coordinate(photo.image_width_px) + "\" height=\"" + coordinate(photo.image_height_px) +
          "\" preserveAspectRatio=\"none\" opacity=\"0.5\" href=\"" + escaped(uri) + "\"/>\n";
 }
@@ -226,7 +232,7 @@ std::string overlay_svg(const ReconstructResult& result, int photo_index, const 
          "\" width=\"" + coordinate(extent.width) + "\" height=\"" + coordinate(extent.height) +
          "\" fill=\"#f6f6f6\" stroke=\"#999\" stroke-width=\"" + coordinate(unit * 0.3) + "\"/>\n";
   if (!layers.background_uri.empty() && photo.image_width_px > 0 && photo.image_height_px > 0) {
-    out += photo_image_svg(layers.background_uri, photo);
+    out += photo_image_svg(layers, photo);
   }
   if (layers.axes) out += image_axes_svg(extent, unit);
   if (layers.zoom_marker.width > 0.0) out += zoom_marker_svg(layers.zoom_marker, unit);
@@ -318,6 +324,7 @@ std::string zoom_figure_html(const ReconstructResult& result, int photo_index, c
   OverlayLayers zoomed = layers;
   zoomed.zoom_marker = Extent{0.0, 0.0, 0.0, 0.0};
   zoomed.css_class = "overlay-zoom";
+  zoomed.background_by_reference = !layers.background_id.empty();
   // Markers half the overview's size in image pixels, so the crowded ones come apart.
   const Extent whole_extent = overlay_extent(result, photo_index);
   zoomed.marker_unit_px = 0.5 * std::max(whole_extent.width, whole_extent.height) / 200.0;

@@ -29,6 +29,10 @@ struct OverlayLayers {
   // The photo behind the traces, an image URI (data:image/...;base64,...) covering the
   // whole image; empty for none.
   std::string background_uri;
+  // With a background: the photo's element id in the page; an overlay with
+  // background_by_reference draws it with <use> instead of a second copy of the image.
+  std::string background_id;
+  bool background_by_reference = false;
   // A region another figure shows zoomed in, outlined; none when width <= 0.
   Extent zoom_marker{0.0, 0.0, 0.0, 0.0};
   // Ticks with pixel coordinates (u right, v down) along the top and left edges.

@@ -59,6 +59,10 @@ document.getElementById('page').onload = async () => {
   const sources = [...doc.querySelectorAll('img')].map(e => e.src)
       .concat([...doc.querySelectorAll('image')].map(e => e.getAttribute('href')));
   for (const s of sources) { out.images++; if (!(await loads(s))) out.broken.push(s.slice(0, 80)); }
+  for (const u of doc.querySelectorAll('use')) {
+    const target = (u.getAttribute('href') || '').slice(1);
+    if (!doc.getElementById(target)) out.broken.push('use #' + target);
+  }
   for (const e of doc.querySelectorAll('section, figure, table')) {
     out.panels++;
     const r = e.getBoundingClientRect();

@@ -82,7 +82,7 @@ std::string synthetic_photo_png(int width, int height, const std::vector<Eigen::
 }
 
 // The report of a two-photo fit with a crowded cluster in the first photo: two overlays over
-// their photos and the cluster's zoomed inset (its photo too), three images in all.
+// their photos, two images (the cluster's zoomed inset reuses the first).
 TEST_F(ReportInBrowser, ReconstructionReportRenders) {
   inverse::ReconstructResult result = inverse::testing::two_photo_result();
   for (int k = 0; k < 10; ++k) {
@@ -96,7 +96,7 @@ TEST_F(ReportInBrowser, ReconstructionReportRenders) {
   const std::string report = path("report.html");
   write_file_atomically(report,
                         inverse::reconstruct_report_html(result, "browser check", backgrounds));
-  expect_renders(report, 3);
+  expect_renders(report, 2);
 }
 
 // A whole fit first: Release only.
@@ -110,9 +110,7 @@ TEST_F(ReportInBrowserReleaseOnly, DemoReconstructReportRenders) {
       "/testdata/rigs/lab_plane.json --stone " + demo + "chaton_8mm_cad.json --out " +
       path("fitted.json") + " --report " + path("report.html"));
   ASSERT_EQ(run.exit_code, 0) << run.out;
-  const std::string html = test::read_all(path("report.html"));
-  const int zoomed = html.find("class=\"overlay-zoom\"") != std::string::npos ? 1 : 0;
-  expect_renders(path("report.html"), 1 + zoomed);
+  expect_renders(path("report.html"), 1);
 }
 
 }  // namespace

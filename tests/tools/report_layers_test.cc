@@ -100,12 +100,15 @@ TEST(ReportLayers, CrowdedWindowFindsTheCluster) {
 TEST(ReportLayers, PhotoAxesAndInsetInTheReport) {
   const std::string html =
       inverse::reconstruct_report_html(crowded_result(), "t", {"data:image/png;base64,AAAA"});
-  // The first photo's overlay and its inset carry the photo; the second photo has none.
+  // The first photo's overlay carries the photo, its inset refers to it; the second photo
+  // has none.
   EXPECT_EQ(count_of(html,
-                     "<image class=\"photo\" x=\"-0.5\" y=\"-0.5\" width=\"2000.00\" "
-                     "height=\"1500.00\" preserveAspectRatio=\"none\" opacity=\"0.5\" "
-                     "href=\"data:image/png;base64,AAAA\"/>"),
-            2u);
+                     "<image class=\"photo\" id=\"photo-1\" x=\"-0.5\" y=\"-0.5\" "
+                     "width=\"2000.00\" height=\"1500.00\" preserveAspectRatio=\"none\" "
+                     "opacity=\"0.5\" href=\"data:image/png;base64,AAAA\"/>"),
+            1u);
+  EXPECT_EQ(count_of(html, "<image"), 1u);
+  EXPECT_EQ(count_of(html, "<use class=\"photo\" href=\"#photo-1\"/>"), 1u);
   EXPECT_EQ(count_of(html, "class=\"overlay-zoom\""), 1u);
   EXPECT_EQ(count_of(html, "<rect class=\"zoom-marker\""), 1u);
   EXPECT_NE(html.find("The most crowded part, zoomed \u00d75"), std::string::npos);
