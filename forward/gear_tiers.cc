@@ -50,9 +50,11 @@ bool on_gear(double index) {
 
 std::vector<GearTier> gear_tiers(const Stone& stone, const GearTierOptions& options,
                                  const std::string& source) {
-  if (options.gear <= 0) {
+  // GemCad's reader takes gears up to 100000 teeth; a real index gear has 32 to 120.
+  if (options.gear <= 0 || options.gear > 100000) {
     throw InputError(located(
-        source, "gear", "must be a positive number of teeth, got " + std::to_string(options.gear)));
+        source, "index gear",
+        "must be a whole number of teeth from 1 to 100000, got " + std::to_string(options.gear)));
   }
   std::vector<GearTier> tiers;
   for (const Facet& facet : stone.facets) {

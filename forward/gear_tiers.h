@@ -30,7 +30,7 @@ struct GearTier {
 };
 
 struct GearTierOptions {
-  int gear = 96;  // teeth, > 0
+  int gear = 96;  // teeth, 1..100000
   // Facets fall into one tier when their angle agrees to angle_resolution_deg and their
   // distance to distance_resolution_mm (both: the precision the .asc writer prints).
   double angle_resolution_deg = 1e-6;
@@ -39,7 +39,8 @@ struct GearTierOptions {
 };
 
 // The stone's tiers: culet, pavilion, girdle, crown, table, each group in the order its
-// first facet appears in the stone. Throws InputError (naming `source`) for a gear <= 0.
+// first facet appears in the stone. Throws InputError (naming `source`) for a gear outside
+// 1..100000.
 std::vector<GearTier> gear_tiers(const Stone& stone, const GearTierOptions& options,
                                  const std::string& source);
 

@@ -235,7 +235,7 @@ void add_show(CLI::App& stone) {
     const auto summary = forward::summarize_stone(s, geometry);
     forward::GearTierOptions tier_options;
     tier_options.gear = *gear;
-    const auto tiers = forward::gear_tiers(s, tier_options, "--gear");
+    const auto tiers = forward::gear_tiers(s, tier_options, "--gear " + std::to_string(*gear));
     const StoneProportionsReport proportions =
         stone_proportions_report(s, geometry, *file, *tolerances);
     if (*as_json) {
