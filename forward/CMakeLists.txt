@@ -11,10 +11,13 @@ add_library(facetlab_forward STATIC
   cuts/prism.cc
   cuts/round_brilliant.cc
   cuts/step_cut.cc
+  edge_rays.cc
   gemcad_asc.cc
   material.cc
   mesh_export.cc
+  narrow_facets.cc
   polygon2.cc
+  protrusions.cc
   scene_json.cc
   stone.cc
   stone_file.cc

@@ -51,6 +51,8 @@ enum class EdgeModel { kOff, kAnalytic, kSampled, kNarrowFacets };
 struct ModelOptions {
   bool polarisation = true;
   EdgeModel edges = EdgeModel::kOff;
+  int edge_samples = 32;  // turns per edge of the sampled model (thesis ch. 8.4)
+  int narrow_facets = 8;  // narrow facets per rounded edge of the narrow_facets model (Fig. 8.9)
   int circle_sides = 64;  // polygon approximating a disc-shaped beam
 };
 

@@ -234,6 +234,16 @@ ModelOptions model_from_json(const JsonPlace& place) {
       place["circle_sides"].fail("must be in 3..100000");
     }
   }
+  if (place.has("edge_samples")) {
+    model.edge_samples = place["edge_samples"].integer();
+    if (model.edge_samples < 2 || model.edge_samples > 100000)
+      place["edge_samples"].fail("must be in 2..100000");
+  }
+  if (place.has("narrow_facets")) {
+    model.narrow_facets = place["narrow_facets"].integer();
+    if (model.narrow_facets < 1 || model.narrow_facets > 1000)
+      place["narrow_facets"].fail("must be in 1..1000");
+  }
   return model;
 }
 
@@ -336,6 +346,10 @@ json scene_to_json(const Scene& scene) {
   document["model"] = {{"polarisation", scene.model.polarisation},
                        {"edges", edge_model_name(scene.model.edges)},
                        {"circle_sides", scene.model.circle_sides}};
+  if (scene.model.edges == EdgeModel::kSampled)
+    document["model"]["edge_samples"] = scene.model.edge_samples;
+  if (scene.model.edges == EdgeModel::kNarrowFacets)
+    document["model"]["narrow_facets"] = scene.model.narrow_facets;
   return document;
 }
 

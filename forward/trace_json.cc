@@ -1,9 +1,12 @@
 #include "forward/trace_json.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "forward/scene_json.h"
 #include "util/json_access.h"
+#include "util/math.h"
 
 namespace facetlab::forward {
 namespace {
@@ -41,12 +44,53 @@ json screen_trace_to_json(const ScreenTrace& trace) {
           {"irradiance_W_per_mm2", trace.irradiance_w_per_mm2}};
 }
 
+const char* protrusion_end_name(ProtrusionEnd end) {
+  switch (end) {
+    case ProtrusionEnd::kTrace:
+      return "trace";
+    case ProtrusionEnd::kTotalReflection:
+      return "total_reflection";
+    case ProtrusionEnd::kDiverged:
+      return "diverged";
+  }
+  return "trace";
+}
+
+json protrusion_to_json(const Protrusion& p, const std::vector<std::string>& names) {
+  json curve = json::array();
+  for (const ProtrusionPoint& point : p.curve) {
+    curve.push_back(
+        {{"turn_deg", point.turn_rad * kDegPerRad},
+         {"direction", to_json(point.direction_in_rig)},
+         {"screen", point.screen_in_rig ? to_json(*point.screen_in_rig) : json(nullptr)},
+         {"flux_rel", point.flux_rel}});
+  }
+  json out = {{"edge", {facet_name(names, p.facet_a), facet_name(names, p.facet_b)}},
+              {"tangent", to_json(p.tangent_in_rig)},
+              {"end", protrusion_end_name(p.end)},
+              {"step", p.step},
+              {"turn_deg", p.turn_rad * kDegPerRad},
+              {"end_turn_deg", p.end_turn_rad * kDegPerRad},
+              {"screen_tangent",
+               p.screen_tangent_in_rig ? to_json(*p.screen_tangent_in_rig) : json(nullptr)},
+              {"curve", curve}};
+  if (p.exact_cone) {
+    out["cone"] = {
+        {"apex", to_json(p.cone_apex_in_rig)},
+        {"axis", to_json(p.cone_axis_in_rig)},
+        {"half_angle_deg", std::acos(std::clamp(p.cone_cos_half_angle, -1.0, 1.0)) * kDegPerRad}};
+  }
+  return out;
+}
+
 json exit_beam_to_json(const ExitBeam& beam, const std::vector<std::string>& names) {
   json path = json::array();
   for (int facet : beam.path) path.push_back(facet_name(names, facet));
   json edges = json::array();
   for (const auto& edge : beam.edges)
     edges.push_back({facet_name(names, edge.facet_a), facet_name(names, edge.facet_b)});
+  json protrusions = json::array();
+  for (const Protrusion& p : beam.protrusions) protrusions.push_back(protrusion_to_json(p, names));
   json out = {
       {"direction", to_json(beam.direction_in_rig)},
       {"flux_W", beam.flux_w},
@@ -55,9 +99,8 @@ json exit_beam_to_json(const ExitBeam& beam, const std::vector<std::string>& nam
       {"path", path},
       {"events", beam.events},
       {"screen_hit", beam.screen ? to_json(beam.screen->centroid_in_rig) : json(nullptr)},
-      // Edge protrusions come with the rounded-edge model (a later issue); the sides that
-      // stone edges cut are listed in "edges" so far.
-      {"protrusions", json::array()},
+      // Empty unless the scene models rounded edges (docs/protrusions.md).
+      {"protrusions", protrusions},
       {"edges", edges},
       {"wavelength_nm", beam.wavelength_nm},
       {"depth", beam.depth},

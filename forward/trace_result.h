@@ -11,10 +11,46 @@
 namespace facetlab::forward {
 
 // A side of an exit beam's cross-section that a stone edge cut: the origin of an edge
-// protrusion (thesis ch. 8). The tangent is filled by the rounded-edge model (a later issue).
+// protrusion (thesis ch. 8).
 struct ExitBeamEdge {
   int facet_a = -1;
   int facet_b = -1;
+};
+
+// How a protrusion stops as the edge normal turns from facet a's toward facet b's (thesis
+// Fig. 8.14): it reaches the neighbouring beam's trace (the whole turn), its edge rays are
+// totally reflected where the beam was transmitted, or they leave the beam's facet path.
+enum class ProtrusionEnd { kTrace, kTotalReflection, kDiverged };
+
+// One edge ray of a protrusion, at the turn alpha of the edge normal from facet a's.
+struct ProtrusionPoint {
+  double turn_rad = 0.0;
+  Eigen::Vector3d direction_in_rig = Eigen::Vector3d::UnitZ();  // after its last event
+  std::optional<Eigen::Vector3d> screen_in_rig;                 // none for a far screen or miss
+  // Flux per radian of turn relative to that at alpha = 0 (the beam's own side): edge radius
+  // of curvature x projected width x unpolarised Fresnel factors (thesis ch. 8.5.1).
+  double flux_rel = 0.0;
+};
+
+// The edge rays of one stone edge that bounds an exit beam (thesis ch. 8.3-8.4). facet_a is
+// the facet the beam met at that edge (step `step` of its path), facet_b the one across.
+struct Protrusion {
+  int facet_a = -1;
+  int facet_b = -1;
+  int step = -1;                                             // index into the beam's path
+  Eigen::Vector3d tangent_in_rig = Eigen::Vector3d::Zero();  // unit, perpendicular to the beam
+  std::optional<Eigen::Vector3d> screen_tangent_in_rig;      // unit, of the curve on the screen
+  ProtrusionEnd end = ProtrusionEnd::kTrace;
+  double turn_rad = 0.0;      // angle between the two facets' normals
+  double end_turn_rad = 0.0;  // last turn whose edge ray reached the screen side of the stone
+  std::vector<ProtrusionPoint> curve;
+  // The edge rays' cone (axis through the apex, cos of its half angle) when it reaches the
+  // screen unbent: when the edge is the beam's last event. A plane screen cuts it in a conic,
+  // a sphere centred on the apex in a circle.
+  bool exact_cone = false;
+  Eigen::Vector3d cone_apex_in_rig = Eigen::Vector3d::Zero();
+  Eigen::Vector3d cone_axis_in_rig = Eigen::Vector3d::UnitZ();
+  double cone_cos_half_angle = 1.0;
 };
 
 // Where an exit beam's cross-section lands on the screen.
@@ -37,12 +73,13 @@ struct ExitBeam {
   Eigen::Vector3d centroid_in_rig =
       Eigen::Vector3d::Zero();  // of the cross-section, where it left the stone
   std::vector<Eigen::Vector3d> cross_section_in_rig;  // its vertices, where it left
-  std::vector<int> path;              // facet indices, ending with the facet it leaves through
-  std::string events;                 // "R" for a beam reflected off the stone, else "T...T"
-  int depth = 0;                      // number of interactions (= events.size())
-  std::vector<ExitBeamEdge> edges;    // stone edges that cut its sides
-  std::optional<ScreenTrace> screen;  // none for a far screen, a miss, or the laser hole
-  int tree_node = -1;                 // node index in the BeamTree, when one is recorded
+  std::vector<int> path;                // facet indices, ending with the facet it leaves through
+  std::string events;                   // "R" for a beam reflected off the stone, else "T...T"
+  int depth = 0;                        // number of interactions (= events.size())
+  std::vector<ExitBeamEdge> edges;      // stone edges that cut its sides
+  std::vector<Protrusion> protrusions;  // with a rounded-edge model (scene model.edges)
+  std::optional<ScreenTrace> screen;    // none for a far screen, a miss, or the laser hole
+  int tree_node = -1;                   // node index in the BeamTree, when one is recorded
 };
 
 // Energy bookkeeping: input = exited + absorbed + untraced + missed (to ~1e-12 relative).

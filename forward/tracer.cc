@@ -7,7 +7,9 @@
 
 #include "forward/absorption.h"
 #include "forward/beam_split.h"
+#include "forward/narrow_facets.h"
 #include "forward/optics/stokes_frame.h"
+#include "forward/protrusions.h"
 #include "forward/stone_geometry.h"
 #include "util/error.h"
 #include "util/math.h"
@@ -119,6 +121,17 @@ class Tracer {
     for (const Facet& f : stone.facets) result_.facet_names.push_back(f.name);
     if (options.record_tree) result_.tree.emplace();
     result_.polarisation = scene.model.polarisation;
+    // Edge protrusions only when the scene asks for them and the stone's edges are rounded.
+    protrusions_on_ =
+        (scene.model.edges == EdgeModel::kAnalytic || scene.model.edges == EdgeModel::kSampled) &&
+        stone.edges.has_value();
+    protrusion_setup_.stone = &stone_;
+    protrusion_setup_.faces = &faces_;
+    protrusion_setup_.screen = &scene_.screen;
+    protrusion_setup_.rig_from_stone = rig_from_stone_;
+    protrusion_setup_.rig_from_stone_t_mm = rig_from_stone_t_;
+    protrusion_setup_.model = scene.model.edges;
+    protrusion_setup_.samples = scene.model.edge_samples;
   }
 
   TraceResult run() {
@@ -128,6 +141,7 @@ class Tracer {
       wavelengths.insert(b.wavelength_nm);
       medium_.n_stone = stone_.material.index_at(b.wavelength_nm);
       medium_.beta_per_mm = stone_.material.absorption_per_mm_at(b.wavelength_nm);
+      protrusion_setup_.n_stone = medium_.n_stone;
       if (medium_.beta_per_mm > 0.0) result_.absorption = true;
       trace_input_beam(static_cast<int>(i), b);
     }
@@ -166,6 +180,7 @@ class Tracer {
   void trace_input_beam(int index, const SceneBeam& input) {
     const std::string where = "scene beam " + std::to_string(index);
     const Eigen::Vector3d d = to_stone_direction(input.direction_in_rig.normalized());
+    input_direction_in_stone_ = d;
     const Eigen::Vector3d center = to_stone_point(input.center_in_rig);
     // Start the cross-section well before the stone so every ray meets it ahead.
     const double back_off_mm = (center.norm() + stone_radius_mm_) * 2.0 + 1.0;
@@ -404,25 +419,30 @@ class Tracer {
     exit.depth = static_cast<int>(exit.events.size());
     exit.tree_node = node;
     exit.screen = project_to_screen(exit);
+    if (protrusions_on_) add_protrusions(points_in_stone, labels, &exit);
     result_.energy.exited_w += exit.flux_w;
     result_.exit_beams.push_back(std::move(exit));
   }
 
+  // The exit beam's edge protrusions (thesis ch. 8); side k runs from point k to point k + 1.
+  void add_protrusions(const std::vector<Eigen::Vector3d>& points_in_stone,
+                       const std::vector<SideLabel>& labels, ExitBeam* exit) const {
+    ExitPath path;
+    path.input_direction_in_stone = input_direction_in_stone_;
+    path.path = exit->path;
+    path.events = exit->events;
+    const size_t n = points_in_stone.size();
+    for (size_t k = 0; k < n && k < labels.size(); ++k) {
+      if (!labels[k].is_stone_edge()) continue;
+      const Eigen::Vector3d mid = 0.5 * (points_in_stone[k] + points_in_stone[(k + 1) % n]);
+      path.sides.push_back({labels[k].facet_a, labels[k].facet_b, mid});
+    }
+    exit->protrusions = exit_beam_protrusions(protrusion_setup_, path);
+  }
+
   // Distance along the ray to the screen, or a negative value when it does not reach it.
   double screen_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& d) const {
-    const Screen& s = scene_.screen;
-    if (s.kind == Screen::Kind::kPlane) {
-      const double along = d.dot(s.normal_in_rig);
-      if (std::abs(along) < 1e-15) return -1.0;
-      return (s.point_in_rig - p).dot(s.normal_in_rig) / along;
-    }
-    // Sphere: the larger root of |p + t d - c|^2 = R^2 (the ray starts inside).
-    const Eigen::Vector3d m = p - s.center_in_rig;
-    const double b = m.dot(d);
-    const double c = m.squaredNorm() - s.radius_mm * s.radius_mm;
-    const double disc = b * b - c;
-    if (disc < 0) return -1.0;
-    return -b + std::sqrt(disc);
+    return screen_distance_mm(scene_.screen, p, d);
   }
 
   std::optional<ScreenTrace> project_to_screen(const ExitBeam& exit) const {
@@ -438,10 +458,7 @@ class Tracer {
     const double t_centroid = screen_distance(exit.centroid_in_rig, d);
     if (!(t_centroid > 0)) return std::nullopt;
     trace.centroid_in_rig = exit.centroid_in_rig + t_centroid * d;
-    const Eigen::Vector3d normal =
-        s.kind == Screen::Kind::kPlane
-            ? s.normal_in_rig
-            : Eigen::Vector3d((trace.centroid_in_rig - s.center_in_rig).normalized());
+    const Eigen::Vector3d normal = screen_normal_at(s, trace.centroid_in_rig);
     // A collimated beam's footprint: its perpendicular area over the cosine to the screen.
     const double cosine = std::abs(d.dot(normal));
     trace.area_mm2 = cosine > 0 ? exit.area_mm2 / cosine : INFINITY;
@@ -473,6 +490,9 @@ class Tracer {
   Eigen::Vector3d rig_from_stone_t_;
   WavelengthMedium medium_;
   double beam_input_w_ = 0.0;
+  Eigen::Vector3d input_direction_in_stone_ = -Eigen::Vector3d::UnitZ();
+  bool protrusions_on_ = false;
+  ProtrusionSetup protrusion_setup_;
   std::vector<InsideBeam> stack_;
   TraceResult result_;
 };
@@ -492,6 +512,9 @@ PreparedStone prepare_stone(const Stone& stone) {
 
 TraceResult trace_scene(const PreparedStone& stone, const Scene& scene,
                         const TraceOptions& options) {
+  if (scene.model.edges == EdgeModel::kNarrowFacets && stone.stone.edges) {
+    return trace_with_narrow_facets(stone.stone, scene, scene.model.narrow_facets, options);
+  }
   return Tracer(stone, scene, options).run();
 }
 
