@@ -39,6 +39,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   cuts_step_test.cc
   cuts_symmetry_test.cc
   cuts_template_test.cc
+  edge_rays_test.cc
   exact_polygons.cc
   gemcad_asc_test.cc
   material_test.cc
@@ -48,6 +49,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   optics_jet_test.cc
   optics_worked_example_test.cc
   polygon2_test.cc
+  protrusions_test.cc
   ray_plane_test.cc
   scene_json_test.cc
   snell_test.cc
