@@ -8,10 +8,14 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
+#include <tuple>
 
 #include "forward/cuts.h"
+#include "forward/narrow_facets.h"
 #include "forward/tracer.h"
 #include "util/math.h"
 
@@ -95,6 +99,105 @@ BENCHMARK_CAPTURE(BM_TraceDepth, chaton, std::string("chaton"))
 BENCHMARK_CAPTURE(BM_TraceDepth, round_brilliant, std::string("round_brilliant"))
     ->RangeMultiplier(2)
     ->Range(4, 32)
+    ->Unit(benchmark::kMillisecond);
+
+// Rounded edges (thesis ch. 8): the cost of each protrusion model over a plain trace, for a
+// stone with 30 um edges under a plane screen, flux cut-off 1e-6, depth 12. The narrow-facet
+// model builds (CGAL) and traces a stone with k = 8 facets per edge on every call.
+Scene protrusion_scene(EdgeModel model) {
+  Scene scene = axial_scene(1e-6, 12);
+  scene.screen.kind = Screen::Kind::kPlane;
+  scene.screen.point_in_rig = Eigen::Vector3d(0, 0, 100);
+  scene.screen.normal_in_rig = -Eigen::Vector3d::UnitZ();
+  scene.model.edges = model;
+  return scene;
+}
+
+Stone rounded(const std::string& type) {
+  Stone stone = bench_stone(type);
+  stone.edges = EdgeRounding{0.03, {}};
+  return stone;
+}
+
+void BM_TraceEdges(benchmark::State& state, const std::string& type, EdgeModel model) {
+  const PreparedStone stone = prepare_stone(rounded(type));
+  const Scene scene = protrusion_scene(model);
+  TraceResult result;
+  for (auto _ : state) {
+    result = trace_scene(stone, scene);
+    benchmark::DoNotOptimize(result.exit_beams.data());
+  }
+  double protrusions = 0;
+  for (const ExitBeam& b : result.exit_beams)
+    protrusions += static_cast<double>(b.protrusions.size());
+  state.counters["exit_beams"] = static_cast<double>(result.exit_beams.size());
+  state.counters["protrusions"] = protrusions;
+}
+BENCHMARK_CAPTURE(BM_TraceEdges, chaton_off, std::string("chaton"), EdgeModel::kOff)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, chaton_analytic, std::string("chaton"), EdgeModel::kAnalytic)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, chaton_sampled, std::string("chaton"), EdgeModel::kSampled)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, chaton_narrow_facets, std::string("chaton"),
+                  EdgeModel::kNarrowFacets)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, brilliant_off, std::string("round_brilliant"), EdgeModel::kOff)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, brilliant_analytic, std::string("round_brilliant"),
+                  EdgeModel::kAnalytic)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TraceEdges, brilliant_sampled, std::string("round_brilliant"),
+                  EdgeModel::kSampled)
+    ->Unit(benchmark::kMillisecond);
+
+using EdgeKey = std::tuple<int, std::string, std::vector<int>, int, int>;
+// The analytic tangent, or the chord from the trace to the first edge ray of the curve.
+std::map<EdgeKey, Eigen::Vector3d> tangents(const TraceResult& r, bool chord) {
+  std::map<EdgeKey, Eigen::Vector3d> out;
+  for (const ExitBeam& b : r.exit_beams)
+    for (const Protrusion& p : b.protrusions)
+      if (p.curve.size() >= 2) {
+        const Eigen::Vector3d& d0 = p.curve[0].direction_in_rig;
+        const Eigen::Vector3d& d1 = p.curve[1].direction_in_rig;
+        out[{b.input_beam, b.events, b.path, p.facet_a, p.facet_b}] =
+            chord ? Eigen::Vector3d((d1 - d1.dot(d0) * d0).normalized()) : p.tangent_in_rig;
+      }
+  return out;
+}
+
+// Agreement with the analytic tangent: the median angle (deg) between it and the chord to
+// the first edge ray of the sampled model (N turns) or the narrow-facet model (k facets),
+// over the chaton's protrusions. Both fall as O(1/N), O(1/k): the first ray sits at
+// turn / N and turn / (2k).
+void BM_EdgeAgreement(benchmark::State& state, EdgeModel model) {
+  const Stone stone = rounded("chaton");
+  const auto analytic = tangents(trace_scene(stone, protrusion_scene(EdgeModel::kAnalytic)), false);
+  Scene scene = protrusion_scene(model);
+  scene.model.edge_samples = static_cast<int>(state.range(0));
+  scene.model.narrow_facets = static_cast<int>(state.range(0));
+  std::vector<double> errors_deg;
+  for (auto _ : state) {
+    const TraceResult r = trace_scene(stone, scene);
+    errors_deg.clear();
+    for (const auto& [key, t] : tangents(r, true)) {
+      const auto found = analytic.find(key);
+      if (found == analytic.end()) continue;
+      errors_deg.push_back(std::atan2(t.cross(found->second).norm(), t.dot(found->second)) *
+                           kDegPerRad);
+    }
+  }
+  std::sort(errors_deg.begin(), errors_deg.end());
+  state.counters["compared"] = static_cast<double>(errors_deg.size());
+  state.counters["median_deg"] = errors_deg.empty() ? NAN : errors_deg[errors_deg.size() / 2];
+}
+BENCHMARK_CAPTURE(BM_EdgeAgreement, sampled, EdgeModel::kSampled)
+    ->RangeMultiplier(4)
+    ->Range(8, 512)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EdgeAgreement, narrow_facets, EdgeModel::kNarrowFacets)
+    ->RangeMultiplier(2)
+    ->Range(2, 16)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

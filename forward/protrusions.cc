@@ -10,7 +10,9 @@
 namespace facetlab::forward {
 namespace {
 
-constexpr int kAnalyticCurveSamples = 8;
+// The analytic model samples its curve coarsely (to find a total reflection and draw the
+// conic), without Fresnel factors: it is meant to cost little over the trace itself.
+constexpr int kAnalyticCurveSamples = 4;
 
 EdgeEvent event_at(const ExitPath& exit, size_t step) {
   return {exit.events[step], step > 0};
@@ -23,7 +25,9 @@ const Facet& facet_of(const ProtrusionSetup& setup, int index) {
 // The beam's incoming direction at each step (in_dirs[j]) and after its last (in_dirs[n]),
 // replayed from the input direction with the same optics as the tracer.
 std::vector<Eigen::Vector3d> replay_directions(const ProtrusionSetup& setup, const ExitPath& exit) {
-  std::vector<Eigen::Vector3d> dirs{exit.input_direction_in_stone};
+  std::vector<Eigen::Vector3d> dirs;
+  dirs.reserve(exit.path.size() + 1);
+  dirs.push_back(exit.input_direction_in_stone);
   for (size_t j = 0; j < exit.path.size(); ++j) {
     const auto out = event_direction(dirs.back(), facet_of(setup, exit.path[j]).normal_in_stone,
                                      event_at(exit, j), setup.n_stone);
@@ -94,7 +98,8 @@ EdgeRayResult follow_edge_ray(const ProtrusionSetup& setup, const ExitPath& exit
     r.stop = ProtrusionEnd::kTotalReflection;
     return r;
   }
-  r.flux_fraction = event_flux_fraction(incoming, normal, first, setup.n_stone);
+  const bool with_fresnel = setup.model == EdgeModel::kSampled;
+  if (with_fresnel) r.flux_fraction = event_flux_fraction(incoming, normal, first, setup.n_stone);
   Eigen::Vector3d v = *v0;
   Eigen::Vector3d p = apex;
   int on_a = exit.path[step], on_b = other_facet;
@@ -122,7 +127,8 @@ EdgeRayResult follow_edge_ray(const ProtrusionSetup& setup, const ExitPath& exit
       r.stop = ProtrusionEnd::kTotalReflection;
       return r;
     }
-    r.flux_fraction *= event_flux_fraction(v, f.normal_in_stone, event, setup.n_stone);
+    if (with_fresnel)
+      r.flux_fraction *= event_flux_fraction(v, f.normal_in_stone, event, setup.n_stone);
     v = *out;
     on_a = exit.path[j];
     on_b = -1;
@@ -170,6 +176,7 @@ void add_curve(const ProtrusionSetup& setup, const ExitPath& exit, const EdgePro
       setup.model == EdgeModel::kSampled ? std::max(2, setup.samples) : kAnalyticCurveSamples;
   double flux_at_start = 0.0;
   out->end = ProtrusionEnd::kTrace;
+  out->curve.reserve(static_cast<size_t>(samples) + 1);
   for (int i = 0; i <= samples; ++i) {
     const double alpha = turn.turn_rad * i / samples;
     const EdgeRayResult ray =
@@ -211,6 +218,7 @@ EdgeProfile edge_profile(const Stone& stone, int facet_a, int facet_b) {
   EdgeProfile profile;
   if (!stone.edges) return profile;
   profile.radius_mm = stone.edges->rounding_radius_mm;
+  if (stone.edges->overrides.empty()) return profile;
   const std::string& a = stone.facets[static_cast<size_t>(facet_a)].name;
   const std::string& b = stone.facets[static_cast<size_t>(facet_b)].name;
   for (const EdgeOverride& o : stone.edges->overrides) {
@@ -228,6 +236,7 @@ std::vector<Protrusion> exit_beam_protrusions(const ProtrusionSetup& setup, cons
   if (exit.sides.empty() || exit.path.empty()) return result;
   const std::vector<Eigen::Vector3d> dirs = replay_directions(setup, exit);
   const Eigen::Vector3d exit_direction_in_rig = setup.rig_from_stone * dirs.back();
+  result.reserve(exit.sides.size());
   for (const BeamEdgeSide& side : exit.sides) {
     const int step = edge_step(exit, side.facet_a, side.facet_b);
     if (step < 0) continue;

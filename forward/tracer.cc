@@ -427,10 +427,13 @@ class Tracer {
   // The exit beam's edge protrusions (thesis ch. 8); side k runs from point k to point k + 1.
   void add_protrusions(const std::vector<Eigen::Vector3d>& points_in_stone,
                        const std::vector<SideLabel>& labels, ExitBeam* exit) const {
+    if (exit->edges.empty()) return;
+    // The path is lent to the protrusion model and handed back (no copy per exit beam).
     ExitPath path;
     path.input_direction_in_stone = input_direction_in_stone_;
-    path.path = exit->path;
-    path.events = exit->events;
+    path.path = std::move(exit->path);
+    path.events = std::move(exit->events);
+    path.sides.reserve(exit->edges.size());
     const size_t n = points_in_stone.size();
     for (size_t k = 0; k < n && k < labels.size(); ++k) {
       if (!labels[k].is_stone_edge()) continue;
@@ -438,6 +441,8 @@ class Tracer {
       path.sides.push_back({labels[k].facet_a, labels[k].facet_b, mid});
     }
     exit->protrusions = exit_beam_protrusions(protrusion_setup_, path);
+    exit->path = std::move(path.path);
+    exit->events = std::move(path.events);
   }
 
   // Distance along the ray to the screen, or a negative value when it does not reach it.
