@@ -24,16 +24,15 @@ const Facet& facet_of(const ProtrusionSetup& setup, int index) {
 
 // The beam's incoming direction at each step (in_dirs[j]) and after its last (in_dirs[n]),
 // replayed from the input direction with the same optics as the tracer.
-std::vector<Eigen::Vector3d> replay_directions(const ProtrusionSetup& setup, const ExitPath& exit) {
-  std::vector<Eigen::Vector3d> dirs;
-  dirs.reserve(exit.path.size() + 1);
+void replay_directions(const ProtrusionSetup& setup, const ExitPath& exit,
+                       std::vector<Eigen::Vector3d>& dirs) {
+  dirs.clear();
   dirs.push_back(exit.input_direction_in_stone);
   for (size_t j = 0; j < exit.path.size(); ++j) {
     const auto out = event_direction(dirs.back(), facet_of(setup, exit.path[j]).normal_in_stone,
                                      event_at(exit, j), setup.n_stone);
     dirs.push_back(out ? *out : dirs.back());  // the tracer never emits a totally reflected T
   }
-  return dirs;
 }
 
 // The last step whose facet is one of the edge's: where the edge cut this side.
@@ -234,7 +233,9 @@ EdgeProfile edge_profile(const Stone& stone, int facet_a, int facet_b) {
 std::vector<Protrusion> exit_beam_protrusions(const ProtrusionSetup& setup, const ExitPath& exit) {
   std::vector<Protrusion> result;
   if (exit.sides.empty() || exit.path.empty()) return result;
-  const std::vector<Eigen::Vector3d> dirs = replay_directions(setup, exit);
+  // One buffer per thread for the replayed directions: no allocation per exit beam.
+  thread_local std::vector<Eigen::Vector3d> dirs;
+  replay_directions(setup, exit, dirs);
   const Eigen::Vector3d exit_direction_in_rig = setup.rig_from_stone * dirs.back();
   result.reserve(exit.sides.size());
   for (const BeamEdgeSide& side : exit.sides) {

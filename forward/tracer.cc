@@ -426,14 +426,14 @@ class Tracer {
 
   // The exit beam's edge protrusions (thesis ch. 8); side k runs from point k to point k + 1.
   void add_protrusions(const std::vector<Eigen::Vector3d>& points_in_stone,
-                       const std::vector<SideLabel>& labels, ExitBeam* exit) const {
+                       const std::vector<SideLabel>& labels, ExitBeam* exit) {
     if (exit->edges.empty()) return;
     // The path is lent to the protrusion model and handed back (no copy per exit beam).
-    ExitPath path;
+    ExitPath& path = scratch_path_;  // reused: no allocation per exit beam
+    path.sides.clear();
     path.input_direction_in_stone = input_direction_in_stone_;
     path.path = std::move(exit->path);
     path.events = std::move(exit->events);
-    path.sides.reserve(exit->edges.size());
     const size_t n = points_in_stone.size();
     for (size_t k = 0; k < n && k < labels.size(); ++k) {
       if (!labels[k].is_stone_edge()) continue;
@@ -498,6 +498,7 @@ class Tracer {
   Eigen::Vector3d input_direction_in_stone_ = -Eigen::Vector3d::UnitZ();
   bool protrusions_on_ = false;
   ProtrusionSetup protrusion_setup_;
+  ExitPath scratch_path_;
   std::vector<InsideBeam> stack_;
   TraceResult result_;
 };
