@@ -1,7 +1,9 @@
 #include "render/render_truth.h"
 
 #include "forward/scene_json.h"
+#include "rig/protrusion_angles.h"
 #include "rig/rig_json.h"
+#include "util/math.h"
 
 namespace facetlab::render {
 
@@ -13,7 +15,10 @@ nlohmann::json vector_json(const Eigen::Vector3d& v) {
 }
 
 nlohmann::json trace_json(const RenderedTrace& trace, const forward::ExitBeam& beam,
-                          const std::vector<std::string>& facet_names) {
+                          const std::vector<std::string>& facet_names, const rig::Rig& rig) {
+  nlohmann::json protrusions = nlohmann::json::array();
+  for (double angle : rig::protrusion_image_angles_rad(rig, beam))
+    protrusions.push_back({{"angle_deg", angle * kDegPerRad}});
   nlohmann::json path = nlohmann::json::array();
   for (int facet : beam.path) path.push_back(facet_names.at(static_cast<size_t>(facet)));
   nlohmann::json out = {
@@ -31,7 +36,7 @@ nlohmann::json trace_json(const RenderedTrace& trace, const forward::ExitBeam& b
       {"direction", vector_json(beam.direction_in_rig)},
       {"screen_hit",
        beam.screen ? vector_json(beam.screen->centroid_in_rig) : nlohmann::json(nullptr)},
-      {"protrusions", nlohmann::json::array()}};
+      {"protrusions", protrusions}};
   if (!trace.on_screen) out["not_on_screen"] = true;
   return out;
 }
@@ -59,7 +64,7 @@ nlohmann::json render_truth_to_json(const RenderRecord& record) {
   nlohmann::json traces = nlohmann::json::array();
   for (const RenderedTrace& trace : light.traces) {
     traces.push_back(trace_json(trace, result.exit_beams.at(static_cast<size_t>(trace.exit_beam)),
-                                result.facet_names));
+                                result.facet_names, *record.rig));
   }
   const EnergyTotals& t = light.totals;
   nlohmann::json out = {{"format", kRenderTruthFormat},

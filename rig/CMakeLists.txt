@@ -3,6 +3,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core)
 add_library(facetlab_rig STATIC
   camera_model.cc
+  protrusion_angles.cc
   rig.cc
   rig_json.cc)
 target_include_directories(facetlab_rig PUBLIC ${PROJECT_SOURCE_DIR})

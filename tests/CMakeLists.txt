@@ -62,6 +62,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   tracer_test.cc)
 facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   camera_model_test.cc
+  protrusion_angles_test.cc
   rig_json_test.cc
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
