@@ -156,6 +156,30 @@ TEST(Protrusions, NarrowFacetBeamsAreTheSampledEdgeRays) {
   EXPECT_GT(compared, 100);
 }
 
+// As k grows, the chord to narrow facet 1's beam (at turn / 2k) approaches the analytic
+// tangent as O(1/k): the median angle times k stays the same from k = 4 to k = 8.
+TEST(ProtrusionsReleaseOnly, NarrowFacetTangentConvergesAsOneOverK) {
+  const Stone stone = rounded_chaton(1.55);
+  const TraceResult analytic_result = trace_scene(stone, chaton_scene(EdgeModel::kAnalytic));
+  const auto analytic = by_edge(analytic_result);
+  double scaled[2] = {0, 0};
+  const int ks[2] = {4, 8};
+  for (int c = 0; c < 2; ++c) {
+    Scene scene = chaton_scene(EdgeModel::kNarrowFacets);
+    scene.model.narrow_facets = ks[c];
+    const TraceResult narrow = trace_scene(stone, scene);
+    std::vector<double> errors;
+    for (const auto& [key, p] : by_edge(narrow)) {
+      const auto found = analytic.find(key);
+      if (found == analytic.end() || p->curve.size() < 2) continue;
+      errors.push_back(angle_rad(p->tangent_in_rig, found->second->tangent_in_rig));
+    }
+    ASSERT_GT(errors.size(), 200u);
+    scaled[c] = median(errors) * ks[c];
+  }
+  EXPECT_NEAR(scaled[1] / scaled[0], 1.0, 0.25) << scaled[0] << " " << scaled[1];
+}
+
 // A conic through the points (x, y): the smallest singular value of [x^2 xy y^2 x y 1]
 // relative to the largest, in coordinates scaled to order 1.
 double conic_residual(const std::vector<Eigen::Vector2d>& points) {
