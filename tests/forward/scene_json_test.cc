@@ -264,6 +264,8 @@ TEST(SceneJson, BadScreenLimitsPoseModel) {
   expect_error(with(full_scene(), "/model/polarisation", "yes"), "/model/polarisation",
                "true or false");
   expect_error(with(full_scene(), "/model/circle_sides", 2), "/model/circle_sides", "3..100000");
+  expect_error(with(full_scene(), "/model/edge_samples", 1), "/model/edge_samples", "2..100000");
+  expect_error(with(full_scene(), "/model/narrow_facets", 0), "/model/narrow_facets", "1..1000");
 }
 
 TEST(SceneJson, NotANumberIsRejectedWithItsPlace) {
