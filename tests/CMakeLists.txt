@@ -39,6 +39,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   cuts_step_test.cc
   cuts_symmetry_test.cc
   cuts_template_test.cc
+  edge_rays_test.cc
   exact_polygons.cc
   gemcad_asc_test.cc
   gemcad_asc_writer_test.cc
@@ -50,6 +51,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   optics_worked_example_test.cc
   polygon2_test.cc
   proportions_test.cc
+  protrusions_test.cc
   ray_plane_test.cc
   scene_json_test.cc
   snell_test.cc
@@ -62,6 +64,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   tracer_test.cc)
 facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   camera_model_test.cc
+  protrusion_angles_test.cc
   rig_json_test.cc
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
