@@ -27,6 +27,9 @@ function(facetlab_test_binary folder)
                        PROPERTIES LABELS release_only)
 endfunction()
 
+facetlab_test_binary(util LINK facetlab_util SOURCES
+  provenance_test.cc
+  sha256_test.cc)
 facetlab_test_binary(forward LINK facetlab_forward SOURCES
   absorption_test.cc
   beam_split_random_test.cc
