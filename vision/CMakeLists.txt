@@ -8,6 +8,7 @@ add_library(facetlab_vision STATIC
   detections_json.cc
   gaussian_fit.cc
   overlay.cc
+  png_structure.cc
   protrusions.cc
   segmentation.cc
   spot_moments.cc

@@ -6,6 +6,7 @@
 
 #include "util/error.h"
 #include "util/math.h"
+#include "vision/png_structure.h"
 
 namespace facetlab::vision {
 namespace {
@@ -29,8 +30,10 @@ cv::Mat decode_mask(const DetectPhotoRequest& request, cv::Size size) {
     gray = planes[0];
     for (std::size_t i = 1; i < planes.size() && i < 3; ++i) gray = cv::max(gray, planes[i]);
   }
+  // The file's convention (black = ignored, as render --mask: black = occluded) turned into
+  // DetectOptions::mask's (non-zero = ignored).
   cv::Mat out;
-  cv::compare(gray, 0, out, cv::CMP_GT);
+  cv::compare(gray, 0, out, cv::CMP_EQ);
   return out;
 }
 
@@ -49,6 +52,7 @@ void reject_blank(const cv::Mat& image, const std::string& name) {
 }  // namespace
 
 cv::Mat decode_image(const std::string& bytes, const std::string& name) {
+  if (is_png(bytes)) check_png_structure(bytes, name);
   const std::vector<uchar> buffer(bytes.begin(), bytes.end());
   cv::Mat image;
   if (!buffer.empty()) image = cv::imdecode(buffer, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);

@@ -19,7 +19,7 @@ namespace facetlab::vision {
 struct DetectPhotoRequest {
   std::string photo_bytes;
   std::string photo_name;  // for messages
-  std::string mask_bytes;  // empty: no mask; non-zero mask pixels are ignored
+  std::string mask_bytes;  // empty: no mask; black (0) mask pixels are ignored, others used
   std::string mask_name;
   Linearisation linearisation;
   DetectOptions detect;

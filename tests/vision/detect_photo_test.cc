@@ -99,8 +99,9 @@ TEST(DetectPhoto, MaskedRegionIgnored) {
   const std::vector<testing::Spot> spots = {{60.3, 60.6, 50000, 1.5}, {260.2, 180.7, 50000, 1.5}};
   const cv::Mat stored = testing::expose(c, testing::expected_electrons(c, spots), 4);
   DetectPhotoRequest request = request_for(stored);
-  cv::Mat mask = cv::Mat::zeros(c.height, c.width, CV_8U);
-  mask(cv::Rect(0, 0, 120, 120)).setTo(255);
+  // Black (0) is ignored, any other value used: the top-left 120 x 120 px are masked.
+  cv::Mat mask(c.height, c.width, CV_8U, cv::Scalar(255));
+  mask(cv::Rect(0, 0, 120, 120)).setTo(0);
   request.mask_bytes = png_bytes(mask);
   request.mask_name = "mask.png";
   const DetectPhotoResult result = detect_photo(request, rig);
