@@ -99,11 +99,14 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   vote_support_test.cc)
 facetlab_test_binary(tools LINK facetlab_cli SOURCES
   batch_cli_test.cc
+  cli_conventions_test.cc
   cli_test.cc
   file_names_test.cc
   fit_summary_test.cc
   manifest_csv_test.cc
+  numeric_options_test.cc
   polar_plot_test.cc
+  provenance_cli_test.cc
   reconstruct_command_test.cc
   render_command_test.cc
   report_html_test.cc

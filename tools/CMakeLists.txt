@@ -5,8 +5,11 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(facetlab_cli STATIC
   batch_command.cc
   cli.cc
+  command_options.cc
+  command_provenance.cc
   compare_command.cc
   detect_command.cc
+  detection_options.cc
   file_names.cc
   fit_options.cc
   fit_summary.cc

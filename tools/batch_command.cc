@@ -21,6 +21,8 @@
 
 #include "forward/stone_file.h"
 #include "rig/rig_json.h"
+#include "tools/command_options.h"
+#include "tools/command_provenance.h"
 #include "tools/fit_options.h"
 #include "tools/manifest_csv.h"
 #include "tools/reconstruct_job.h"
@@ -35,9 +37,11 @@ namespace fs = std::filesystem;
 struct BatchArguments {
   std::string manifest, rig, stone, out;
   int jobs = 1;
-  bool quiet = false;
+  double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
+  OutputStyle style;
   DetectionSettings detection;
   inverse::ReconstructOptions options;
+  const CLI::App* command = nullptr;  // for the provenance of each fitted stone
 };
 
 struct SampleOutcome {
@@ -100,13 +104,16 @@ std::vector<ReconstructJob> plan_jobs(const BatchArguments& a,
     ReconstructJob job;
     job.photos = {photo};
     job.stone = stone;
+    job.girdle_diameter_mm = a.girdle_diameter_mm;
     job.detection = a.detection;
     job.options = a.options;
     job.report_title = "facetlab batch: sample " + sample.id + " (" + sample.photo + ")";
     jobs.push_back(std::move(job));
   }
   for (const std::string& rig : rigs) rig::read_rig_file(rig);
-  for (const std::string& stone : stones) forward::read_stone_file(stone);
+  forward::AscOptions asc;
+  asc.girdle_diameter_mm = a.girdle_diameter_mm;
+  for (const std::string& stone : stones) forward::read_stone_file(stone, asc);
   return jobs;
 }
 
@@ -125,10 +132,23 @@ void remove_outputs(const fs::path& sample_dir) {
   fs::remove(sample_dir / "report.html", ignored);
 }
 
-SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) {
+// The provenance of one sample's fitted stone: the batch's command and options, the
+// sample's own inputs (the manifest, its CAD, rig and photo, the mask).
+nlohmann::json sample_provenance(const BatchArguments& a, const ReconstructJob& job) {
+  std::vector<std::string> inputs = {a.manifest, job.stone};
+  for (const PhotoInput& photo : job.photos) {
+    inputs.push_back(photo.rig);
+    inputs.push_back(photo.path);
+  }
+  if (!a.detection.mask_path.empty()) inputs.push_back(a.detection.mask_path);
+  return command_provenance(*a.command, inputs);
+}
+
+SampleOutcome run_sample(const BatchArguments& a, ReconstructJob job, const fs::path& sample_dir) {
   const auto start = std::chrono::steady_clock::now();
   SampleOutcome outcome;
   try {
+    job.provenance = sample_provenance(a, job);
     const ReconstructJobOutput output = run_reconstruct_job(job);
     std::error_code ec;
     fs::create_directories(sample_dir, ec);
@@ -177,10 +197,10 @@ std::vector<SampleOutcome> run_samples(const BatchArguments& a,
   std::size_t finished = 0;
   auto worker = [&] {
     for (std::size_t i = next++; i < samples.size(); i = next++) {
-      outcomes[i] = run_sample(jobs[i], fs::path(a.out) / samples[i].id);
+      outcomes[i] = run_sample(a, jobs[i], fs::path(a.out) / samples[i].id);
       const std::lock_guard<std::mutex> lock(progress_mutex);
       ++finished;
-      if (!a.quiet)
+      if (!a.style.quiet)
         std::cerr << progress_line(finished, samples.size(), samples[i].id, outcomes[i])
                   << std::flush;
     }
@@ -235,9 +255,6 @@ std::string summary_csv(const std::vector<ManifestSample>& samples,
 }
 
 void run_batch(const BatchArguments& a) {
-  check_fit_options(a.options, a.detection);
-  if (a.jobs < 1)
-    throw InputError(located("-j", std::to_string(a.jobs), "must be at least 1 (worker threads)"));
   const std::vector<ManifestSample> samples = read_manifest_file(a.manifest);
   const std::vector<ReconstructJob> jobs = plan_jobs(a, samples);
   prepare_out_dir(a.out);
@@ -251,7 +268,12 @@ void run_batch(const BatchArguments& a) {
   std::snprintf(totals, sizeof totals, "%zu ok, %zu failed, %.1f s",
                 samples.size() - static_cast<std::size_t>(failed), static_cast<std::size_t>(failed),
                 seconds_since(start));
-  std::cerr << "wrote " << summary_path << ": " << totals << "\n";
+  print_summary(a.style, "wrote " + summary_path + ": " + totals + "\n",
+                {{"samples", samples.size()},
+                 {"ok", samples.size() - static_cast<std::size_t>(failed)},
+                 {"failed", failed},
+                 {"time_s", seconds_since(start)},
+                 {"outputs", {summary_path}}});
   // The CLI turns any other exception into exit code 1 (tools/cli.cc).
   if (failed > 0)
     throw std::runtime_error("batch: " + std::to_string(failed) + " of " +
@@ -267,6 +289,7 @@ void add_batch_command(CLI::App& app) {
       "Reconstruct every sample of a manifest (one photo each) into DIR/<id>/fitted.json and "
       "report.html, and write DIR/summary.csv");
   auto a = std::make_shared<BatchArguments>();
+  a->command = command;
   command
       ->add_option("--manifest", a->manifest,
                    "CSV with a header: columns id,photo required (photo: a photo or a "
@@ -277,12 +300,14 @@ void add_batch_command(CLI::App& app) {
   command->add_option("--stone", a->stone,
                       "CAD stone (stone JSON or GemCad .asc) for the samples whose manifest row "
                       "names none");
-  command->add_option("--out", a->out, "Folder to write: summary.csv and one folder per sample")
+  command->add_option("--out,-o", a->out, "Folder to write: summary.csv and one folder per sample")
       ->required();
   command->add_option("-j,--jobs", a->jobs, "Samples reconstructed at once (worker threads)")
-      ->capture_default_str();
-  command->add_flag("--quiet", a->quiet, "No progress lines on stderr");
+      ->capture_default_str()
+      ->check(whole_number_between(1, 1024));
+  add_girdle_diameter_option(command, &a->girdle_diameter_mm);
   add_fit_options(command, &a->options, &a->detection);
+  add_output_flags(command, &a->style);
   command->callback([a] { run_batch(*a); });
 }
 

@@ -3,8 +3,10 @@
 #include <CLI/CLI.hpp>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "tools/batch_command.h"
+#include "tools/command_provenance.h"
 #include "tools/compare_command.h"
 #include "tools/detect_command.h"
 #include "tools/reconstruct_command.h"
@@ -14,13 +16,50 @@
 #include "util/error.h"
 
 namespace facetlab::cli {
+namespace {
 
-int run(int argc, char** argv) {
-  CLI::App app{
-      "facetlab: reconstruct the shape of a cut stone from the light it throws on a screen.\n"
-      "Run 'facetlab COMMAND --help' for the options of a command."};
-  app.set_version_flag("--version", std::string("facetlab ") + FACETLAB_VERSION);
-  app.require_subcommand(1);
+std::string command_names(const CLI::App& group) {
+  std::string names;
+  for (const CLI::App* sub : group.get_subcommands({}))
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  return names;
+}
+
+// A command group (facetlab itself, `stone`, ...) names its subcommand in the next word.
+// Checked before CLI11 parses, so that a misspelt or missing command is named as such
+// instead of as a stray argument, and `facetlab bogus --help` is not the top-level help.
+void check_command_words(const CLI::App& app, int argc, char** argv) {
+  const CLI::App* group = &app;
+  std::string path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (group->get_subcommands({}).empty()) return;
+    if (!word.empty() && word[0] == '-') {
+      if (word == "--help" || word == "-h" || word == "--version") return;
+      throw CLI::ParseError(path + (path.empty() ? "" : " ") + word +
+                                ": expected a command first (" + command_names(*group) + ")",
+                            CLI::ExitCodes::ExtrasError);
+    }
+    const CLI::App* next = nullptr;
+    for (const CLI::App* sub : group->get_subcommands({}))
+      if (sub->check_name(word)) next = sub;
+    if (next == nullptr)
+      throw CLI::ParseError("unknown command '" + (path.empty() ? "" : path + " ") + word +
+                                "' (commands: " + command_names(*group) + ")",
+                            CLI::ExitCodes::ExtrasError);
+    path += (path.empty() ? "" : " ") + word;
+    group = next;
+  }
+  if (!group->get_subcommands({}).empty())
+    throw CLI::ParseError(
+        (path.empty() ? std::string("missing command") : "missing command after '" + path + "'") +
+            " (commands: " + command_names(*group) + ")",
+        CLI::ExitCodes::RequiredError);
+}
+
+}  // namespace
+
+void add_commands(CLI::App& app) {
   add_stone_command(app);
   add_trace_command(app);
   add_render_command(app);
@@ -28,7 +67,18 @@ int run(int argc, char** argv) {
   add_reconstruct_command(app);
   add_batch_command(app);
   add_compare_command(app);
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{
+      "facetlab: reconstruct the shape of a cut stone from the light it throws on a screen.\n"
+      "Run 'facetlab COMMAND --help' for the options of a command."};
+  app.set_version_flag("--version", std::string("facetlab ") + FACETLAB_VERSION);
+  app.require_subcommand(1);
+  add_commands(app);
+  remember_command_line(argc, argv);
   try {
+    check_command_words(app, argc, argv);
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

@@ -9,6 +9,7 @@
 #include "forward/stone_file.h"
 #include "inverse/stone_comparison.h"
 #include "rig/rig_json.h"
+#include "tools/command_options.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
@@ -19,7 +20,21 @@ namespace {
 struct CompareArguments {
   std::string fitted, reference, reference_rig;
   int photo = 1;
+  double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
+  OutputStyle style;
 };
+
+nlohmann::json difference_json(const inverse::StoneDifference& d) {
+  nlohmann::json facets = nlohmann::json::array();
+  for (const inverse::FacetDifference& f : d.facets)
+    facets.push_back(
+        {{"name", f.name}, {"normal_deg", f.normal_deg}, {"distance_mm", f.distance_mm}});
+  return {{"facets", facets},
+          {"worst_normal_deg", d.worst_normal_deg},
+          {"rms_normal_deg", d.rms_normal_deg},
+          {"worst_distance_mm", d.worst_distance_mm},
+          {"unpaired", d.unpaired}};
+}
 
 // The pose of photo `photo` (1-based) from a fitted stone's fit.poses; identity for a stone
 // without a fit section.
@@ -42,21 +57,33 @@ forward::StonePose fitted_pose(const std::string& path, int photo) {
 }
 
 void run_compare(const CompareArguments& a) {
-  const forward::Stone fitted = forward::read_stone_file(a.fitted);
-  const forward::Stone reference = forward::read_stone_file(a.reference);
+  forward::AscOptions asc;
+  asc.girdle_diameter_mm = a.girdle_diameter_mm;
+  const forward::Stone fitted = forward::read_stone_file(a.fitted, asc);
+  const forward::Stone reference = forward::read_stone_file(a.reference, asc);
   const forward::StonePose fit_pose = fitted_pose(a.fitted, a.photo);
   const forward::StonePose reference_pose = a.reference_rig.empty()
                                                 ? forward::StonePose{}
                                                 : rig::read_rig_file(a.reference_rig).stone_pose;
   const inverse::StoneDifference d =
       inverse::compare_in_rig(fitted, fit_pose, reference, reference_pose);
-  std::printf("%-14s %12s %14s\n", "facet", "normal (deg)", "distance (um)");
-  for (const inverse::FacetDifference& f : d.facets)
-    std::printf("%-14s %12.4f %14.2f\n", f.name.c_str(), f.normal_deg, 1000.0 * f.distance_mm);
-  std::printf("worst normal %.4f deg, rms %.4f deg; worst distance %.1f um (%zu facets)\n",
-              d.worst_normal_deg, d.rms_normal_deg, 1000.0 * d.worst_distance_mm, d.facets.size());
+  std::string text;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-14s %12s %14s\n", "facet", "normal (deg)", "distance (um)");
+  text += line;
+  for (const inverse::FacetDifference& f : d.facets) {
+    std::snprintf(line, sizeof line, "%-14s %12.4f %14.2f\n", f.name.c_str(), f.normal_deg,
+                  1000.0 * f.distance_mm);
+    text += line;
+  }
+  std::snprintf(line, sizeof line,
+                "worst normal %.4f deg, rms %.4f deg; worst distance %.1f um (%zu facets)\n",
+                d.worst_normal_deg, d.rms_normal_deg, 1000.0 * d.worst_distance_mm,
+                d.facets.size());
+  text += line;
+  print_summary(a.style, text, difference_json(d));
   for (const std::string& name : d.unpaired)
-    std::cerr << "warning: facet '" << name << "' is in only one of the stones\n";
+    warn("facet '" + name + "' is in only one of the stones");
 }
 
 }  // namespace
@@ -74,7 +101,10 @@ void add_compare_command(CLI::App& app) {
   command->add_option("--reference-rig", a->reference_rig,
                       "Rig whose stone_pose placed the reference (default: identity)");
   command->add_option("--photo", a->photo, "Which photo's fitted pose to use (1-based)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(whole_number_between(1, 1000000));
+  add_girdle_diameter_option(command, &a->girdle_diameter_mm);
+  add_output_flags(command, &a->style);
   command->callback([a] { run_compare(*a); });
 }
 

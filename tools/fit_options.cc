@@ -1,19 +1,20 @@
 #include "tools/fit_options.h"
 
 #include <CLI/CLI.hpp>
-#include <cmath>
 #include <map>
 #include <string>
 
+#include "tools/command_options.h"
+#include "tools/detection_options.h"
 #include "util/error.h"
 
 namespace facetlab::cli {
 
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, DetectionSettings* d) {
-  // An option whose help shows its default value.
-  const auto defaulted = [command](const std::string& name, auto& variable,
-                                   const std::string& help) {
-    command->add_option(name, variable, help)->capture_default_str();
+  // An option whose help shows its default value, checked by `check` when given.
+  const auto defaulted = [command](const std::string& name, auto& variable, const std::string& help,
+                                   const CLI::Validator& check) {
+    command->add_option(name, variable, help)->capture_default_str()->check(check);
   };
   // The names are stone_model_name's, the ones the fit's JSON writes.
   std::map<std::string, inverse::StoneModel> models;
@@ -40,17 +41,19 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
       ->type_name("facets|cut|cut+facets|tiers")
       ->default_str("facets");
   defaulted("--prior-normal-deg", o->prior.facet_normal_deg,
-            "CAD tolerance of a facet's normal (one sigma, deg)");
+            "CAD tolerance of a facet's normal (one sigma, deg)", number_above_up_to(0, 90));
   defaulted("--prior-distance-mm", o->prior.facet_distance_mm,
-            "CAD tolerance of a facet's distance (one sigma, mm)");
+            "CAD tolerance of a facet's distance (one sigma, mm)", positive_number());
   defaulted("--prior-tilt-deg", o->prior.seat_tilt_deg,
-            "Tolerance of the stone's rotation on its seat (one sigma, deg)");
+            "Tolerance of the stone's rotation on its seat (one sigma, deg)",
+            number_above_up_to(0, 90));
   defaulted("--prior-offset-mm", o->prior.seat_offset_mm,
-            "Tolerance of the stone's position on its seat (one sigma, mm)");
+            "Tolerance of the stone's position on its seat (one sigma, mm)", positive_number());
   defaulted("--prior-laser-deg", o->prior.laser_tilt_deg,
             "Also fit the laser's direction, per photo, with this tolerance of its tilt "
             "(one sigma, deg, each of two axes across the beam; 0: the rig's laser as "
-            "it is)");
+            "it is)",
+            number_between(0, 90));
   // A callback rather than a negated flag ("!--no-distances"), whose help would read
   // "--no-distances{false}".
   command->add_flag_callback(
@@ -58,49 +61,28 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
       "Hold facet distances at the CAD (fit normals and the seat only)");
   defaulted("--flux-sigma-decades", o->flux_sigma_decades,
             "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
-            "(0: centroids only; docs/reconstruction.md)");
+            "(0: centroids only; docs/reconstruction.md)",
+            non_negative_number());
   defaulted("--flux-distance-sigma-mm", o->flux_distance_sigma_mm,
             "How well distances are known when a beam's flux is matched (mm): a sliver "
             "whose flux the distances move steeply is judged leniently (0: every beam "
-            "as strictly as the bulk; docs/reconstruction.md)");
-  defaulted("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most");
-  defaulted("--max-depth", o->trace_limits.max_depth, "Tracer: interactions followed per beam");
+            "as strictly as the bulk; docs/reconstruction.md)",
+            non_negative_number());
+  defaulted("--max-rounds", o->max_rounds, "Simulate/match/fit rounds at most",
+            whole_number_between(1, 1000));
+  defaulted("--max-depth", o->trace_limits.max_depth, "Tracer: interactions followed per beam",
+            whole_number_between(1, 100));
   defaulted("--min-flux-rel", o->trace_limits.min_flux_rel,
-            "Tracer: beams below this fraction of the laser's flux are dropped");
+            "Tracer: beams below this fraction of the laser's flux are dropped",
+            number_above_up_to(0, 1));
   defaulted("--min-predicted-flux-rel", o->min_predicted_flux_rel,
-            "Predicted traces dimmer than this fraction of the brightest are not matched");
-  defaulted("--final-gate-px", o->gate_schedule_px.back(), "Matching gate of the last rounds (px)");
-  defaulted("--max-solver-iterations", o->max_solver_iterations,
-            "Ceres iterations per fit at most");
-  defaulted("--gamma", d->gamma, "Photo linearisation: linear = (code/full)^gamma");
-  defaulted("--min-snr", d->min_snr, "Detection: matched-filter SNR a trace must reach");
-}
-
-void check_fit_options(const inverse::ReconstructOptions& o, const DetectionSettings& d) {
-  auto positive = [](double value, const char* flag) {
-    if (!(value > 0) || !std::isfinite(value))
-      throw InputError(located(flag, std::to_string(value), "must be a finite number > 0"));
-  };
-  auto non_negative = [](double value, const char* flag) {
-    if (!(value >= 0) || !std::isfinite(value))
-      throw InputError(std::string(flag) + ": must be a finite number >= 0");
-  };
-  positive(o.prior.facet_normal_deg, "--prior-normal-deg");
-  positive(o.prior.facet_distance_mm, "--prior-distance-mm");
-  positive(o.prior.seat_tilt_deg, "--prior-tilt-deg");
-  positive(o.prior.seat_offset_mm, "--prior-offset-mm");
-  positive(o.trace_limits.min_flux_rel, "--min-flux-rel");
-  positive(o.min_predicted_flux_rel, "--min-predicted-flux-rel");
-  positive(o.gate_schedule_px.back(), "--final-gate-px");
-  positive(d.gamma, "--gamma");
-  positive(d.min_snr, "--min-snr");
-  non_negative(o.prior.laser_tilt_deg, "--prior-laser-deg");
-  non_negative(o.flux_sigma_decades, "--flux-sigma-decades");
-  non_negative(o.flux_distance_sigma_mm, "--flux-distance-sigma-mm");
-  if (o.max_rounds < 1) throw InputError("--max-rounds: must be at least 1");
-  if (o.trace_limits.max_depth < 1) throw InputError("--max-depth: must be at least 1");
-  if (o.coarse_passes < 0) throw InputError("--coarse-passes: must be >= 0");
-  if (o.max_solver_iterations < 1) throw InputError("--max-solver-iterations: must be at least 1");
+            "Predicted traces dimmer than this fraction of the brightest are not matched",
+            number_above_up_to(0, 1));
+  defaulted("--final-gate-px", o->gate_schedule_px.back(), "Matching gate of the last rounds (px)",
+            positive_number());
+  defaulted("--max-solver-iterations", o->max_solver_iterations, "Ceres iterations per fit at most",
+            whole_number_between(1, 100000));
+  add_detection_options(command, d);
 }
 
 }  // namespace facetlab::cli

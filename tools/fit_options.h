@@ -8,11 +8,9 @@
 
 namespace facetlab::cli {
 
+// The fit's options, each checked against its meaning when parsed, and the detection options
+// (tools/detection_options.h).
 void add_fit_options(CLI::App* command, inverse::ReconstructOptions* options,
                      DetectionSettings* detection);
-
-// Throws InputError for values outside their range.
-void check_fit_options(const inverse::ReconstructOptions& options,
-                       const DetectionSettings& detection);
 
 }  // namespace facetlab::cli

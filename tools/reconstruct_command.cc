@@ -1,11 +1,16 @@
 #include "tools/reconstruct_command.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "forward/stone_file.h"
+#include "inverse/fit_json.h"
+#include "tools/command_options.h"
+#include "tools/command_provenance.h"
 #include "tools/fit_options.h"
 #include "tools/reconstruct_job.h"
 #include "util/atomic_file.h"
@@ -18,10 +23,22 @@ struct ReconstructArguments {
   std::vector<std::string> photos, rigs;
   std::vector<double> turns_deg;
   std::string stone, out, report;
-  bool quiet = false;
+  double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
+  OutputStyle style;
   DetectionSettings detection;
   inverse::ReconstructOptions options;
+  const CLI::App* command = nullptr;  // for the provenance of the fitted stone
 };
+
+// Every file the fit reads, for its provenance: the CAD, the rigs, the photos and the mask.
+std::vector<std::string> input_files(const ReconstructArguments& a) {
+  std::vector<std::string> inputs = {a.stone};
+  for (const std::string& rig : a.rigs)
+    if (std::find(inputs.begin(), inputs.end(), rig) == inputs.end()) inputs.push_back(rig);
+  inputs.insert(inputs.end(), a.photos.begin(), a.photos.end());
+  if (!a.detection.mask_path.empty()) inputs.push_back(a.detection.mask_path);
+  return inputs;
+}
 
 // One rig for all photos, or one per photo; turns likewise (default 0).
 std::vector<PhotoInput> photo_inputs(const ReconstructArguments& a) {
@@ -43,19 +60,29 @@ std::vector<PhotoInput> photo_inputs(const ReconstructArguments& a) {
 }
 
 void run_reconstruct(ReconstructArguments& a) {
-  check_fit_options(a.options, a.detection);
+  check_output_file("--out", a.out);
+  check_output_file("--report", a.report);
   ReconstructJob job;
   job.photos = photo_inputs(a);
   job.stone = a.stone;
+  job.girdle_diameter_mm = a.girdle_diameter_mm;
   job.detection = a.detection;
   job.options = a.options;
-  if (!a.quiet) job.options.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+  job.provenance = command_provenance(*a.command, input_files(a));
+  const OutputStyle style = a.style;
+  job.options.progress = [style](const std::string& line) { progress(style, line); };
   const ReconstructJobOutput output = run_reconstruct_job(job);
   // Both outputs exist in memory before either is written.
   write_file_atomically(a.out, output.fitted_json);
   if (!a.report.empty()) write_file_atomically(a.report, output.report_html);
-  std::cout << output.summary;
-  std::cerr << "wrote " << a.out << (a.report.empty() ? "" : " and " + a.report) << "\n";
+  nlohmann::json summary = inverse::fit_section_json(output.result, a.options);
+  summary.erase("residuals");
+  summary["outputs"] = {a.out};
+  if (!a.report.empty()) summary["outputs"].push_back(a.report);
+  print_summary(
+      a.style,
+      output.summary + "wrote " + a.out + (a.report.empty() ? "" : " and " + a.report) + "\n",
+      summary);
 }
 
 }  // namespace
@@ -64,6 +91,7 @@ void add_reconstruct_command(CLI::App& app) {
   auto* command = app.add_subcommand(
       "reconstruct", "Fit the stone's facets to the traces in screen photo(s), from the CAD");
   auto a = std::make_shared<ReconstructArguments>();
+  a->command = command;
   command
       ->add_option("--photo", a->photos,
                    "Photo of the screen (PNG/TIFF/JPEG), or detections JSON from 'facetlab "
@@ -72,14 +100,17 @@ void add_reconstruct_command(CLI::App& app) {
   command->add_option("--rig", a->rigs, "Rig JSON: one for all photos, or one per photo")
       ->required();
   command->add_option("--stone", a->stone, "CAD stone: stone JSON or GemCad .asc")->required();
-  command->add_option("--out", a->out, "Fitted stone JSON to write (with its fit section)")
+  command->add_option("--out,-o", a->out, "Fitted stone JSON to write (with its fit section)")
       ->required();
   command->add_option("--report", a->report, "HTML report to write (opens in a browser)");
-  command->add_option("--turn-deg", a->turns_deg,
-                      "Per photo: how far the stone is turned on its seat about the rig's z "
-                      "axis (deg)");
-  command->add_flag("--quiet", a->quiet, "No progress lines on stderr");
+  command
+      ->add_option("--turn-deg", a->turns_deg,
+                   "Per photo: how far the stone is turned on its seat about the rig's z "
+                   "axis (deg)")
+      ->check(finite_number());
+  add_girdle_diameter_option(command, &a->girdle_diameter_mm);
   add_fit_options(command, &a->options, &a->detection);
+  add_output_flags(command, &a->style);
   command->callback([a] { run_reconstruct(*a); });
 }
 

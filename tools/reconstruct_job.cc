@@ -30,13 +30,8 @@ std::string default_title(const ReconstructJob& job) {
 
 std::vector<inverse::DetectedTrace> detect_in_photo(const std::string& path, const rig::Rig& rig,
                                                     const DetectionSettings& settings) {
-  vision::DetectPhotoRequest request;
-  request.photo_bytes = read_text_file(path);
-  request.photo_name = path;
-  request.linearisation.gamma = settings.gamma;
-  request.detect.min_snr = settings.min_snr;
-  request.detect.grow_snr = std::min(request.detect.grow_snr, 0.5 * settings.min_snr);
-  const vision::DetectPhotoResult detected = vision::detect_photo(request, rig);
+  const vision::DetectPhotoResult detected =
+      vision::detect_photo(detection_request(path, settings), rig);
   std::vector<inverse::DetectedTrace> traces;
   for (std::size_t i = 0; i < detected.detections.traces.size(); ++i) {
     const vision::Trace& t = detected.detections.traces[i];
@@ -81,7 +76,9 @@ std::vector<inverse::DetectedTrace> read_detections_file(const std::string& path
 
 ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   if (job.photos.empty()) throw InputError("reconstruct: give at least one --photo");
-  const forward::Stone cad = forward::read_stone_file(job.stone);
+  forward::AscOptions asc;
+  asc.girdle_diameter_mm = job.girdle_diameter_mm;
+  const forward::Stone cad = forward::read_stone_file(job.stone, asc);
   // A stone the cut model cannot fit is refused before the photos are read and detected.
   if (job.options.model == inverse::StoneModel::kCut ||
       job.options.model == inverse::StoneModel::kCutThenFacets)
@@ -102,7 +99,9 @@ ReconstructJobOutput run_reconstruct_job(const ReconstructJob& job) {
   }
   ReconstructJobOutput output;
   output.result = inverse::reconstruct(cad, observations, job.options);
-  output.fitted_json = dump_json(inverse::fitted_stone_json(output.result, job.options));
+  nlohmann::json fitted = inverse::fitted_stone_json(output.result, job.options);
+  if (!job.provenance.is_null()) fitted["provenance"] = job.provenance;
+  output.fitted_json = dump_json(fitted);
   output.report_html = inverse::reconstruct_report_html(
       output.result, job.report_title.empty() ? default_title(job) : job.report_title);
   output.summary = inverse::format_fit_summary(output.result);

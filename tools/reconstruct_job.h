@@ -8,8 +8,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "inverse/reconstruct.h"
 #include "rig/rig.h"
+#include "tools/detection_options.h"
 
 namespace facetlab::cli {
 
@@ -19,17 +22,14 @@ struct PhotoInput {
   double turn_deg = 0.0;
 };
 
-struct DetectionSettings {
-  double gamma = 1.0;
-  double min_snr = 6.0;
-};
-
 struct ReconstructJob {
   std::vector<PhotoInput> photos;
-  std::string stone;  // CAD: stone JSON or GemCad .asc
+  std::string stone;                 // CAD: stone JSON or GemCad .asc
+  double girdle_diameter_mm = 10.0;  // the real size of a GemCad .asc CAD
   DetectionSettings detection;
   inverse::ReconstructOptions options;
-  std::string report_title;  // empty: from the stone and photo names
+  std::string report_title;   // empty: from the stone and photo names
+  nlohmann::json provenance;  // set at the fitted JSON's top level when not null
 };
 
 struct ReconstructJobOutput {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
@@ -18,13 +19,20 @@
 #include "render/photo_renderer.h"
 #include "render/render_truth.h"
 #include "rig/rig_json.h"
+#include "tools/command_options.h"
+#include "tools/command_provenance.h"
 #include "tools/file_names.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
+#include "util/provenance.h"
+#include "vision/detect_photo.h"
 
 namespace facetlab::cli {
 namespace {
+
+// Seeds of std::mt19937_64: whole numbers from 0 (a negative one is refused, not wrapped).
+const CLI::Validator kSeedRange = whole_number_between(0, std::numeric_limits<long long>::max());
 
 struct RenderArguments {
   std::string stone_path;
@@ -35,40 +43,45 @@ struct RenderArguments {
   std::string mask_path;
   std::string noise = "on";
   std::uint64_t seed = 1;
-  double girdle_diameter_mm = 0.0;
+  double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
   double peak_fraction = 0.0;  // > 0: choose the exposure from the light
   render::RenderOptions render;
   render::SensorSettings sensor;
+  OutputStyle style;
+  const CLI::App* command = nullptr;  // for the provenance of the truth
 };
 
-// The photo options both render commands take: --out, --bits and --noise.
-void check_photo_arguments(const std::string& out_path, const render::SensorSettings& sensor,
-                           const std::string& noise) {
+// The photo options both render commands take: --out, --truth, --bits, --noise and the
+// black level the bit depth leaves room for.
+void check_photo_arguments(const std::string& out_path, const std::string& truth_path,
+                           const render::SensorSettings& sensor, const std::string& noise) {
   if (!ends_with_ignoring_case(out_path, ".png")) {
     throw InputError(located(out_path, "", "--out writes PNG: the file name must end in .png"));
   }
+  check_output_file("--out", out_path);
+  check_output_file("--truth", truth_path);
   if (sensor.bits != 8 && sensor.bits != 16) {
     throw InputError(located("--bits", std::to_string(sensor.bits), "must be 8 or 16"));
   }
   if (noise != "on" && noise != "off") {
     throw InputError(located("--noise", noise, "must be on or off"));
   }
-}
-
-// Checked before tracing, so that no work is wasted on arguments that cannot succeed.
-void check_arguments(const RenderArguments& a) {
-  check_photo_arguments(a.out_path, a.sensor, a.noise);
-  if (!(a.peak_fraction >= 0 && a.peak_fraction <= 100)) {
-    throw InputError(located("--auto-exposure", std::to_string(a.peak_fraction),
-                             "must be a fraction of the full well in (0, 100]"));
+  const double top_code = sensor.bits == 8 ? 255.0 : 65535.0;
+  if (sensor.black_level_dn >= top_code) {
+    throw InputError(located("--black-level-dn", std::to_string(sensor.black_level_dn),
+                             "must be below the top code " + std::to_string(int(top_code)) +
+                                 " of --bits " + std::to_string(sensor.bits)));
   }
 }
 
+// The photo of the camera's size that --mask names; one convention with detect's --mask:
+// black (0) pixels are occluded, any other value is seen. Returned as 0 / 255.
 cv::Mat read_mask(const std::string& path, const rig::Camera& camera) {
-  const std::string bytes = read_text_file(path);  // names a missing file
-  const std::vector<unsigned char> buffer(bytes.begin(), bytes.end());
-  cv::Mat mask = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE);
-  if (mask.empty()) throw InputError(located(path, "", "not an image OpenCV can read"));
+  const cv::Mat image = vision::decode_image(read_text_file(path), path);
+  std::vector<cv::Mat> planes;
+  cv::split(image, planes);
+  cv::Mat mask = planes[0] != 0;
+  for (std::size_t i = 1; i < planes.size() && i < 3; ++i) mask |= planes[i] != 0;
   if (mask.cols != camera.width_px || mask.rows != camera.height_px) {
     throw InputError(located(
         path, "",
@@ -88,14 +101,14 @@ std::string encode_png(const cv::Mat& image, const std::string& path) {
 
 void run_render(const RenderArguments& arguments) {
   RenderArguments a = arguments;
-  check_arguments(a);
+  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
   a.sensor.noise = a.noise == "on";
   render::validate_sensor(a.sensor);
   const rig::Rig rig = rig::read_rig_file(a.rig_path);
   if (!a.mask_path.empty()) a.render.mask = read_mask(a.mask_path, rig.camera);
   render::validate_render_options(a.render, rig.camera);
   forward::AscOptions asc;
-  if (a.girdle_diameter_mm > 0) asc.girdle_diameter_mm = a.girdle_diameter_mm;
+  asc.girdle_diameter_mm = a.girdle_diameter_mm;
   const forward::Stone stone = forward::read_stone_file(a.stone_path, asc);
   const forward::Scene scene =
       a.scene_path.empty() ? rig::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
@@ -116,13 +129,23 @@ void run_render(const RenderArguments& arguments) {
   record.seed = a.seed;
   record.mask_path = a.mask_path;
   const std::string png = encode_png(photo.image, a.out_path);
-  const std::string truth = dump_json(render::render_truth_to_json(record));
+  std::vector<std::string> inputs = {a.stone_path, a.rig_path};
+  if (!a.scene_path.empty()) inputs.push_back(a.scene_path);
+  if (!a.mask_path.empty()) inputs.push_back(a.mask_path);
+  const std::string truth = dump_json(with_provenance(render::render_truth_to_json(record),
+                                                      command_provenance(*a.command, inputs)));
   write_file_atomically(a.out_path, png);
   write_file_atomically(a.truth_path, truth);
   const auto visible = std::count_if(photo.light.traces.begin(), photo.light.traces.end(),
                                      [](const render::RenderedTrace& t) { return t.visible; });
-  std::cerr << "rendered " << result.exit_beams.size() << " exit beams, " << visible
-            << " visible; wrote " << a.out_path << " and " << a.truth_path << "\n";
+  print_summary(a.style,
+                "rendered " + std::to_string(result.exit_beams.size()) + " exit beams, " +
+                    std::to_string(visible) + " visible; wrote " + a.out_path + " and " +
+                    a.truth_path + "\n",
+                {{"exit_beams", result.exit_beams.size()},
+                 {"visible_traces", visible},
+                 {"exposure_s", a.sensor.exposure_s},
+                 {"outputs", {a.out_path, a.truth_path}}});
 }
 
 struct BoardArguments {
@@ -135,11 +158,13 @@ struct BoardArguments {
   std::uint64_t seed = 1;
   render::BoardRenderOptions render;
   render::SensorSettings sensor;
+  OutputStyle style;
+  const CLI::App* command = nullptr;  // for the provenance of the truth
 };
 
 void run_render_board(const BoardArguments& arguments) {
   BoardArguments a = arguments;
-  check_photo_arguments(a.out_path, a.sensor, a.noise);
+  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
   if (!a.pose.empty() && a.pose.size() != 5) {
     throw InputError(located("--pose", "", "expected 5 numbers: X Y Z TILT_DEG TURN_DEG"));
   }
@@ -156,10 +181,12 @@ void run_render_board(const BoardArguments& arguments) {
       render::render_board(rig.camera, spec, placement, a.render, a.sensor, a.seed);
   nlohmann::json truth = render::board_truth_to_json(rig.camera, spec, placement, image, a.seed);
   truth["sensor"] = render::sensor_to_json(a.sensor);
+  truth = with_provenance(truth, command_provenance(*a.command, {a.rig_path}));
   const std::string png = encode_png(image.image, a.out_path);
   write_file_atomically(a.out_path, png);
   write_file_atomically(a.truth_path, dump_json(truth));
-  std::cerr << "wrote " << a.out_path << " and " << a.truth_path << "\n";
+  print_summary(a.style, "wrote " + a.out_path + " and " + a.truth_path + "\n",
+                {{"outputs", {a.out_path, a.truth_path}}});
 }
 
 void add_render_board(CLI::App& app) {
@@ -167,6 +194,7 @@ void add_render_board(CLI::App& app) {
       "render-board",
       "Photograph a chessboard or ChArUco board on the screen or hand-held, with true corners");
   auto a = std::make_shared<BoardArguments>();
+  a->command = board;
   a->sensor.bits = 8;
   board->add_option("--rig", a->rig_path, "Rig JSON (facetlab.rig/1)")->required();
   board
@@ -180,15 +208,20 @@ void add_render_board(CLI::App& app) {
       ->add_option("--pose", a->pose,
                    "Hand-held board: centre X Y Z (mm, rig frame), tilt and turn (deg); "
                    "default: printed on the plane screen")
-      ->expected(5);
+      ->expected(5)
+      ->check(finite_number());
   board->add_option("--seed", a->seed, "Start of the random noise: the same number, the same photo")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(kSeedRange);
   board->add_option("--bits", a->sensor.bits, "PNG bit depth: 8 or 16")->capture_default_str();
   board->add_option("--noise", a->noise, "Shot and read noise: on or off")->capture_default_str();
   board->add_option("--blur-px", a->render.blur_sigma_px, "Lens blur, Gaussian sigma in px")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(0, 200));
   board->add_option("--white-e", a->render.white_e, "Photo-electrons from white paper, e-")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_number());
+  add_output_flags(board, &a->style);
   board->callback([a] { run_render_board(*a); });
 }
 
@@ -200,6 +233,7 @@ void add_render_command(CLI::App& app) {
       "render",
       "Photograph a traced stone through the rig's camera, with the truth (docs/rendering.md)");
   auto a = std::make_shared<RenderArguments>();
+  a->command = render;
   // A lit lab: the screen is faintly visible around the spots, and the hole dark.
   a->render.ambient_e_per_px = 30.0;
   render->add_option("--stone", a->stone_path, "Stone JSON or GemCad .asc")->required();
@@ -213,50 +247,66 @@ void add_render_command(CLI::App& app) {
   render
       ->add_option("--seed", a->seed,
                    "Start of the random speckle and noise: the same number, the same photo")
-      ->capture_default_str();
-  render->add_option("--girdle-diameter-mm", a->girdle_diameter_mm,
-                     "Real size for a GemCad design, mm (default 10)");
+      ->capture_default_str()
+      ->check(kSeedRange);
+  add_girdle_diameter_option(render, &a->girdle_diameter_mm);
   auto& s = a->sensor;
-  render->add_option("--exposure-s", s.exposure_s, "Exposure time, s")->capture_default_str();
-  render->add_option("--auto-exposure", a->peak_fraction,
-                     "Instead of --exposure-s: expose so that the brightest pixel collects this "
-                     "fraction of the full well (e.g. 0.8; > 1 saturates), dimensionless");
+  CLI::Option* exposure = render->add_option("--exposure-s", s.exposure_s, "Exposure time, s")
+                              ->capture_default_str()
+                              ->check(positive_number());
+  render
+      ->add_option("--auto-exposure", a->peak_fraction,
+                   "Instead of --exposure-s: expose so that the brightest pixel collects this "
+                   "fraction of the full well (e.g. 0.8; > 1 saturates), dimensionless")
+      ->check(number_above_up_to(0, 100))
+      ->excludes(exposure);
   render
       ->add_option("--gain-e-per-j", s.gain_e_per_j,
                    "Photo-electrons per joule of beam energy on the screen, e-/(W s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(positive_number());
   render->add_option("--full-well-e", s.full_well_e, "Full-well capacity (saturation), e-")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(1, 1e12));
   render->add_option("--read-noise-e", s.read_noise_e, "Read noise, e- (standard deviation)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_number());
   render->add_option("--black-level-dn", s.black_level_dn, "Black level, DN")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_number());
   render
       ->add_option("--dn-per-e", s.dn_per_e,
                    "Conversion gain, DN/e- (0: the full well fills the range)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_number());
   render->add_option("--bits", s.bits, "PNG bit depth: 8 or 16")->capture_default_str();
   render->add_option("--gamma", s.gamma, "Gamma of the output (1: linear), dimensionless")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(0.05, 20));
   render->add_option("--noise", a->noise, "Shot and read noise: on or off")->capture_default_str();
   render
       ->add_option("--speckle-grain-px", s.speckle_grain_px,
                    "Laser speckle grain, px (0: no speckle)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(0, 1000));
   auto& r = a->render;
   render->add_option("--blur-px", r.blur_sigma_px, "Screen scatter + defocus, Gaussian sigma in px")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(0, 200));
   render
       ->add_option("--cell-px", r.max_cell_px,
                    "Largest cross-section cell in the image, px (accuracy vs speed)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_between(0.05, 100));
   render
       ->add_option("--ambient-e", r.ambient_e_per_px,
                    "Room light on the screen, photo-electrons per pixel")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(non_negative_number());
   render->add_option("--mask", a->mask_path,
-                     "Mask image of the camera's size: black pixels are occluded (e.g. the laser "
-                     "spot mask)");
+                     "Mask image of the camera's size: black (0) pixels are occluded, others "
+                     "seen (the same convention as detect --mask)");
+  add_output_flags(render, &a->style);
   render->callback([a] { run_render(*a); });
 }
 

@@ -11,11 +11,15 @@
 #include "forward/mesh_export.h"
 #include "forward/stone_file.h"
 #include "forward/stone_geometry.h"
+#include "forward/stone_json.h"
 #include "forward/stone_summary.h"
 #include "forward/svg_drawing.h"
+#include "tools/command_options.h"
+#include "tools/command_provenance.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
 #include "util/json_access.h"
+#include "util/provenance.h"
 
 namespace facetlab::cli {
 namespace {
@@ -96,11 +100,23 @@ nlohmann::json summary_json(const forward::StoneSummary& s) {
           {"tiny_facets", s.tiny_facets}};
 }
 
-// Writes the stone in the format OUT's extension names.
-void write_stone_as(const Stone& stone, const std::string& out_path) {
+// Refused before any work: an extension write_stone_as cannot write, or a missing folder.
+void check_stone_output(const std::string& out_path) {
+  const std::string ext = lower_extension(out_path);
+  if (ext != ".json" && ext != ".obj" && ext != ".ply" && ext != ".svg") {
+    throw InputError(located(
+        out_path, "", "unknown output extension '" + ext + "' (use .json, .obj, .ply or .svg)"));
+  }
+  check_output_file("--out", out_path);
+}
+
+// Writes the stone in the format OUT's extension names; a JSON carries `provenance`.
+void write_stone_as(const Stone& stone, const std::string& out_path,
+                    const nlohmann::json& provenance) {
   const std::string ext = lower_extension(out_path);
   if (ext == ".json") {
-    forward::write_stone_file(stone, out_path);
+    write_file_atomically(out_path,
+                          dump_json(with_provenance(forward::stone_to_json(stone), provenance)));
     return;
   }
   const forward::StoneGeometry geometry = forward::compute_geometry(stone.facets, out_path);
@@ -118,8 +134,15 @@ void write_stone_as(const Stone& stone, const std::string& out_path) {
 
 forward::AscOptions asc_options(double girdle_diameter_mm) {
   forward::AscOptions options;
-  if (girdle_diameter_mm > 0) options.girdle_diameter_mm = girdle_diameter_mm;
+  options.girdle_diameter_mm = girdle_diameter_mm;
   return options;
+}
+
+// "wrote OUT (N facets)" and its JSON form, the summary of the commands that write a stone.
+void print_written(const OutputStyle& style, const std::string& out_path, const Stone& stone) {
+  print_summary(style,
+                "wrote " + out_path + " (" + std::to_string(stone.facets.size()) + " facets)\n",
+                {{"output", out_path}, {"facet_count", stone.facets.size()}});
 }
 
 std::map<std::string, double> parse_assignments(const std::vector<std::string>& assignments) {
@@ -152,6 +175,7 @@ std::string catalogue_text() {
   return out.str();
 }
 
+// `refractive_index` 0: not given (--material's, or crown glass).
 forward::Material material_from_flags(const std::string& name, double refractive_index,
                                       double absorption_per_mm) {
   forward::Material material;
@@ -183,15 +207,22 @@ void add_make(CLI::App& stone) {
   auto n = std::make_shared<double>(0.0);
   auto absorption = std::make_shared<double>(0.0);
   auto list = std::make_shared<bool>(false);
+  auto style = std::make_shared<OutputStyle>();
   make->add_option("type", *type,
                    "Cut: chaton, round_brilliant, square, flat_square, flat_circle, prism");
   make->add_option("--out,-o", *out, "Output file: .json, .obj, .ply or .svg");
   make->add_option("--set", *sets, "Cut parameter NAME=VALUE (repeatable); see --list");
-  make->add_option("--material", *material, "Material from the table (docs/materials.md)")
-      ->capture_default_str();
-  make->add_option("--refractive-index", *n, "Constant refractive index instead of --material");
-  make->add_option("--absorption-per-mm", *absorption, "Absorption coefficient, 1/mm");
+  CLI::Option* material_option =
+      make->add_option("--material", *material, "Material from the table (docs/materials.md)")
+          ->capture_default_str();
+  make->add_option("--refractive-index", *n, "Constant refractive index instead of --material")
+      ->check(number_between(1.0, 10.0))
+      ->excludes(material_option);
+  make->add_option("--absorption-per-mm", *absorption, "Absorption coefficient, 1/mm")
+      ->capture_default_str()
+      ->check(non_negative_number());
   make->add_flag("--list", *list, "List the cuts and their parameters with defaults");
+  add_output_flags(make, style.get());
   make->callback([=] {
     if (*list) {
       std::cout << catalogue_text();
@@ -199,22 +230,24 @@ void add_make(CLI::App& stone) {
     }
     if (type->empty()) throw CLI::RequiredError("type (or --list)");
     if (out->empty()) throw CLI::RequiredError("--out");
+    check_stone_output(*out);
     const Stone made = forward::make_cut(*type, parse_assignments(*sets),
                                          material_from_flags(*material, *n, *absorption));
     forward::compute_geometry(made.facets, "cut " + *type);
-    write_stone_as(made, *out);
-    std::cerr << "wrote " << *out << " (" << made.facets.size() << " facets)\n";
+    write_stone_as(made, *out, command_provenance(*make, {}));
+    print_written(*style, *out, made);
   });
 }
 
 void add_show(CLI::App& stone) {
   auto* show = stone.add_subcommand("show", "Print a stone's facet count, groups, size and angles");
   auto file = std::make_shared<std::string>();
-  auto girdle = std::make_shared<double>(0.0);
-  auto as_json = std::make_shared<bool>(false);
+  auto girdle = std::make_shared<double>(forward::AscOptions{}.girdle_diameter_mm);
+  auto style = std::make_shared<OutputStyle>();
+  auto as_json = &style->json;
   show->add_option("file", *file, "Stone JSON or GemCad .asc")->required();
-  show->add_option("--girdle-diameter-mm", *girdle, "Real size for a GemCad design (default 10)");
-  show->add_flag("--json", *as_json, "Print the summary as JSON");
+  add_girdle_diameter_option(show, girdle.get());
+  add_output_flags(show, style.get());
   show->callback([=] {
     const Stone s = forward::read_stone_file(*file, asc_options(*girdle));
     const auto summary = forward::summarize_stone(s, forward::compute_geometry(s.facets, *file));
@@ -231,14 +264,21 @@ void add_convert(CLI::App& stone) {
       "convert", "Convert a stone between .json/.asc and .json/.obj/.ply/.svg");
   auto in = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
-  auto girdle = std::make_shared<double>(0.0);
+  auto girdle = std::make_shared<double>(forward::AscOptions{}.girdle_diameter_mm);
+  auto style = std::make_shared<OutputStyle>();
   convert->add_option("in", *in, "Stone JSON or GemCad .asc")->required();
-  convert->add_option("out", *out, "Output: .json, .obj, .ply or .svg")->required();
-  convert->add_option("--girdle-diameter-mm", *girdle,
-                      "Real size for a GemCad design (default 10)");
+  // OUT as the second word or as -o/--out, like every command that writes a file.
+  CLI::Option* out_word = convert->add_option("out", *out, "Output: .json, .obj, .ply or .svg");
+  convert->add_option("--out,-o", *out, "Output: .json, .obj, .ply or .svg (instead of OUT)")
+      ->excludes(out_word);
+  add_girdle_diameter_option(convert, girdle.get());
+  add_output_flags(convert, style.get());
   convert->callback([=] {
-    write_stone_as(forward::read_stone_file(*in, asc_options(*girdle)), *out);
-    std::cerr << "wrote " << *out << "\n";
+    if (out->empty()) throw CLI::RequiredError("out (or --out)");
+    check_stone_output(*out);
+    const Stone converted = forward::read_stone_file(*in, asc_options(*girdle));
+    write_stone_as(converted, *out, command_provenance(*convert, {*in}));
+    print_written(*style, *out, converted);
   });
 }
 
@@ -246,20 +286,25 @@ void add_draw(CLI::App& stone) {
   auto* draw = stone.add_subcommand("draw", "Draw a stone's top and side views as SVG");
   auto file = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
-  auto girdle = std::make_shared<double>(0.0);
+  auto girdle = std::make_shared<double>(forward::AscOptions{}.girdle_diameter_mm);
   auto width = std::make_shared<double>(900.0);
+  auto style = std::make_shared<OutputStyle>();
   draw->add_option("file", *file, "Stone JSON or GemCad .asc")->required();
   draw->add_option("--out,-o", *out, "Output .svg")->required();
-  draw->add_option("--girdle-diameter-mm", *girdle, "Real size for a GemCad design (default 10)");
-  draw->add_option("--width-px", *width, "Drawing width in pixels")->capture_default_str();
+  add_girdle_diameter_option(draw, girdle.get());
+  draw->add_option("--width-px", *width, "Drawing width in pixels")
+      ->capture_default_str()
+      ->check(number_between(50, 20000));
+  add_output_flags(draw, style.get());
   draw->callback([=] {
     if (lower_extension(*out) != ".svg") throw InputError(located(*out, "", "draw writes .svg"));
+    check_output_file("--out", *out);
     const Stone s = forward::read_stone_file(*file, asc_options(*girdle));
     forward::SvgOptions options;
     options.width_px = *width;
     write_file_atomically(
         *out, forward::format_svg_drawing(s, forward::compute_geometry(s.facets, *file), options));
-    std::cerr << "wrote " << *out << "\n";
+    print_written(*style, *out, s);
   });
 }
 

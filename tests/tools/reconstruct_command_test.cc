@@ -131,7 +131,7 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   refused("--prior-normal-deg -1", "--prior-normal-deg");
   refused("--flux-sigma-decades -0.1", "--flux-sigma-decades");
   refused("--flux-distance-sigma-mm nan", "--flux-distance-sigma-mm: must be a finite number >= 0");
-  refused("--prior-laser-deg -0.5", "--prior-laser-deg: must be a finite number >= 0");
+  refused("--prior-laser-deg -0.5", "--prior-laser-deg: must be a number in [0, 90]");
   // Detections that match nothing: a detections JSON with one far-off trace.
   write_file_atomically(dir + "/far.json",
                         R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"

@@ -209,7 +209,12 @@ TEST_F(RenderCliReleaseOnly, SameSeedSameBytesOtherSeedOtherBytes) {
   ASSERT_EQ(facetlab(render("b", "--seed 5 --speckle-grain-px 1.5 --ambient-e 20")).exit_code, 0);
   ASSERT_EQ(facetlab(render("c", "--seed 6 --speckle-grain-px 1.5 --ambient-e 20")).exit_code, 0);
   EXPECT_EQ(read_bytes(path("a.png")), read_bytes(path("b.png")));
-  EXPECT_EQ(read_bytes(path("a.json")), read_bytes(path("b.json")));
+  // The truths are the same but for their provenance (output names, time of writing).
+  nlohmann::json truth_a = nlohmann::json::parse(read_bytes(path("a.json")));
+  nlohmann::json truth_b = nlohmann::json::parse(read_bytes(path("b.json")));
+  truth_a.erase("provenance");
+  truth_b.erase("provenance");
+  EXPECT_EQ(truth_a.dump(), truth_b.dump());
   EXPECT_NE(read_bytes(path("a.png")), read_bytes(path("c.png")));
 }
 
