@@ -77,6 +77,10 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
   add_commands(app);
   remember_command_line(argc, argv);
+  // Forgotten when this run ends, so that a later in-process parse quotes its own.
+  struct Forget {
+    ~Forget() { remember_command_line(0, nullptr); }
+  } forget;
   try {
     check_command_words(app, argc, argv);
     app.parse(argc, argv);

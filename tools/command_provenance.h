@@ -11,7 +11,8 @@
 
 namespace facetlab::cli {
 
-// Kept by cli::run, so that provenance quotes the command line as typed.
+// Kept by cli::run while it runs, so that provenance quotes the command line as typed
+// (argc 0 forgets it).
 void remember_command_line(int argc, char** argv);
 
 // Every option of `command` (a parsed subcommand) with the value in force: as given, else

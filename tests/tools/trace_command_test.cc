@@ -14,6 +14,7 @@
 #include "tests/tools/scratch_dir.h"
 #include "util/atomic_file.h"
 #include "util/error.h"
+#include "util/sha256.h"
 
 namespace facetlab::cli {
 namespace {
@@ -66,6 +67,15 @@ TEST_F(TraceCommand, WritesTracesTreeAndPlots) {
     // critical angle 41.8 deg (thesis ch. 7.4): light leaves through the hypotenuse only.
     EXPECT_EQ(beam["path"].back(), "hypotenuse");
   }
+  // Parsed in-process, without cli::run: the provenance rebuilds the command line from the
+  // parse, and hashes both inputs.
+  const nlohmann::json& provenance = traces["provenance"];
+  EXPECT_EQ(provenance["command"].get<std::string>().rfind(
+                "facetlab trace --stone " + path("prism.json") + " --scene " + kPrismScene, 0),
+            0u)
+      << provenance["command"];
+  ASSERT_EQ(provenance["inputs"].size(), 2u);
+  EXPECT_EQ(provenance["inputs"][1]["sha256"], sha256_hex(read_text_file(kPrismScene)));
   const auto tree = nlohmann::json::parse(read_text_file(path("tree.json")));
   EXPECT_EQ(tree["format"], "facetlab.beamtree/1");
   for (const char* png : {"p.png", "s.png"}) {
