@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 
 namespace facetlab::render {
 
@@ -19,6 +20,103 @@ std::vector<double> gaussian_kernel(double sigma_px) {
   }
   for (double& weight : kernel) weight /= sum;
   return kernel;
+}
+
+std::vector<double> discrete_gaussian_kernel(double sigma_px) {
+  if (!(sigma_px > 0)) return {1.0};
+  const double t = sigma_px * sigma_px;
+  // T(n) ~ (t / 2)^n / n! far out: 10 more taps keep the variance exact to 1e-12.
+  const int radius = static_cast<int>(std::ceil(4.0 * sigma_px)) + 10;
+  std::vector<double> kernel(2 * radius + 1);
+  double sum = 0;
+  for (int i = -radius; i <= radius; ++i) {
+    // exp(-t) I_n(t); finite for the sharp path's sigmas (< 1 px, photo_renderer.cc).
+    const double weight = std::exp(-t) * std::cyl_bessel_i(static_cast<double>(std::abs(i)), t);
+    kernel[i + radius] = weight;
+    sum += weight;
+  }
+  for (double& weight : kernel) weight /= sum;
+  return kernel;
+}
+
+namespace {
+
+using Polygon = std::vector<Eigen::Vector2d>;
+
+// Sutherland-Hodgman: the part of `in` where sign * (p[axis] - limit) <= 0.
+void clip_half_plane(const Polygon& in, int axis, double limit, double sign, Polygon* out) {
+  out->clear();
+  const size_t n = in.size();
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector2d& p = in[k];
+    const Eigen::Vector2d& q = in[(k + 1) % n];
+    const double dp = sign * (p[axis] - limit);
+    const double dq = sign * (q[axis] - limit);
+    if (dp <= 0) out->push_back(p);
+    if ((dp < 0 && dq > 0) || (dp > 0 && dq < 0)) out->push_back(p + (q - p) * (dp / (dp - dq)));
+  }
+}
+
+// Area and first moment (sum of area x centroid) of a simple polygon.
+double polygon_area_moment(const Polygon& polygon, Eigen::Vector2d* moment) {
+  double twice_area = 0;
+  Eigen::Vector2d m = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < polygon.size(); ++k) {
+    const Eigen::Vector2d& p = polygon[k];
+    const Eigen::Vector2d& q = polygon[(k + 1) % polygon.size()];
+    const double cross = p.x() * q.y() - q.x() * p.y();
+    twice_area += cross;
+    m += cross * (p + q);
+  }
+  if (moment) *moment = m / 6.0;
+  return 0.5 * twice_area;
+}
+
+}  // namespace
+
+double area_splat(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                  double energy, LocalBuffer* buffer, Eigen::Vector2d* moment_error_px) {
+  Polygon triangle = {a, b, c};
+  double area = polygon_area_moment(triangle, nullptr);
+  if (area < 0) {
+    std::swap(triangle[1], triangle[2]);
+    area = -area;
+  }
+  const Eigen::Vector2d centroid = (a + b + c) / 3.0;
+  const int u_lo = static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}) + 0.5));
+  const int u_hi = static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()}) + 0.5));
+  const int v_lo = static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}) + 0.5));
+  const int v_hi = static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}) + 0.5));
+  // A degenerate cell, or one inside a single pixel: all its energy goes to that pixel.
+  if (!(area > 1e-12) || (u_lo == u_hi && v_lo == v_hi)) {
+    const int u = static_cast<int>(std::floor(centroid.x() + 0.5));
+    const int v = static_cast<int>(std::floor(centroid.y() + 0.5));
+    if (!buffer->contains(u, v)) return 0.0;
+    buffer->at(u, v) += energy;
+    if (moment_error_px) *moment_error_px += energy * (centroid - Eigen::Vector2d(u, v));
+    return energy;
+  }
+  double landed = 0;
+  Eigen::Vector2d landed_moment = Eigen::Vector2d::Zero();
+  Polygon column, piece, scratch;
+  for (int u = u_lo; u <= u_hi; ++u) {
+    clip_half_plane(triangle, 0, u - 0.5, -1.0, &scratch);
+    clip_half_plane(scratch, 0, u + 0.5, 1.0, &column);
+    if (column.size() < 3) continue;
+    for (int v = v_lo; v <= v_hi; ++v) {
+      if (!buffer->contains(u, v)) continue;
+      clip_half_plane(column, 1, v - 0.5, -1.0, &scratch);
+      clip_half_plane(scratch, 1, v + 0.5, 1.0, &piece);
+      if (piece.size() < 3) continue;
+      const double share = energy * polygon_area_moment(piece, nullptr) / area;
+      if (!(share > 0)) continue;
+      buffer->at(u, v) += share;
+      landed += share;
+      landed_moment += share * Eigen::Vector2d(u, v);
+    }
+  }
+  if (moment_error_px && landed > 0) *moment_error_px += landed * centroid - landed_moment;
+  return landed;
 }
 
 double splat(const Eigen::Vector2d& centroid, double energy, LocalBuffer* buffer) {

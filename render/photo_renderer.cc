@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
 #include <utility>
@@ -29,6 +30,15 @@ namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+
+// Below this blur the cells are integrated over the pixels' areas exactly (sharp focus:
+// the pixel's box is the only smoothing) and blurred by the discrete Gaussian; from it on
+// the bilinear splat's one-pixel tent (variance 1/6 px^2) is small beside the blur's own.
+constexpr double kAreaIntegrationBelowPx = 1.0;
+
+bool area_integration(const RenderOptions& options) {
+  return options.blur_sigma_px < kAreaIntegrationBelowPx;
+}
 
 struct TraceAccumulator {
   RenderedTrace* trace;
@@ -90,6 +100,8 @@ void render_trace(const Rig& rig, const Projector& projector,
     buffer.height = std::max(0, v1 - buffer.v0 + 1);
     buffer.energy.assign(static_cast<size_t>(buffer.width) * buffer.height, 0.0);
   }
+  const bool by_area = area_integration(options);
+  Vector2d moment_error = Vector2d::Zero();  // the pixel grid's shift of the first moment
   for (const CellGrid& grid : grids) {
     const double e = grid.energy_per_cell_w;
     for_each_cell(grid, [&](const ImagedPoint& a, const ImagedPoint& b, const ImagedPoint& c) {
@@ -99,7 +111,11 @@ void render_trace(const Rig& rig, const Projector& projector,
         return;
       }
       if (buffer.width > 0 && buffer.height > 0) {
-        splat((a.pixel + b.pixel + c.pixel) / 3.0, e, &buffer);
+        if (by_area) {
+          area_splat(a.pixel, b.pixel, c.pixel, e, &buffer, &moment_error);
+        } else {
+          splat((a.pixel + b.pixel + c.pixel) / 3.0, e, &buffer);
+        }
       }
     });
   }
@@ -119,6 +135,7 @@ void render_trace(const Rig& rig, const Projector& projector,
       }
       row[u] += e;
       trace.image_w += e;
+      trace.peak_w = std::max(trace.peak_w, e);
       sum_u += e * u;
       sum_v += e * v;
     }
@@ -127,7 +144,11 @@ void render_trace(const Rig& rig, const Projector& projector,
   // not be projected): the balance closes by construction, and the tests check the image
   // part independently.
   trace.outside_w = trace.flux_w - trace.image_w - trace.hole_w - trace.masked_w;
-  if (trace.image_w > 0) trace.pixel = Vector2d(sum_u / trace.image_w, sum_v / trace.image_w);
+  // The truth is the energy centroid of the light itself: area integration moves the
+  // pixels' first moment by moment_error (pixel locking), which the bilinear splat never does.
+  if (trace.image_w > 0) {
+    trace.pixel = (Vector2d(sum_u, sum_v) + moment_error) / trace.image_w;
+  }
 }
 
 bool visible_at(const Rig& rig, const cv::Mat& mask, const Vector2d& pixel) {
@@ -226,7 +247,9 @@ RenderedLight render_light(const Rig& rig, const forward::TraceResult& result,
   validate_render_options(options, rig.camera);
   RenderedLight light;
   light.flux_w = cv::Mat(rig.camera.height_px, rig.camera.width_px, CV_64F, cv::Scalar(0));
-  const std::vector<double> kernel = gaussian_kernel(options.blur_sigma_px);
+  const std::vector<double> kernel = area_integration(options)
+                                         ? discrete_gaussian_kernel(options.blur_sigma_px)
+                                         : gaussian_kernel(options.blur_sigma_px);
   const Projector projector(rig);
   const std::optional<Eigen::AlignedBox2d> view =
       view_box(rig.camera, static_cast<int>(kernel.size() / 2));
@@ -296,6 +319,20 @@ double exposure_for_peak(const RenderedLight& light, const SensorSettings& senso
   cv::minMaxLoc(light.flux_w, nullptr, &peak_w);
   if (!(peak_w > 0) || !(fraction > 0)) return sensor.exposure_s;
   return fraction * sensor.full_well_e / (peak_w * sensor.gain_e_per_j);
+}
+
+double exposure_for_saturated_fraction(const RenderedLight& light, const SensorSettings& sensor,
+                                       double fraction) {
+  std::vector<double> peaks_w;
+  for (const RenderedTrace& trace : light.traces) {
+    if (trace.visible && trace.peak_w > 0) peaks_w.push_back(trace.peak_w);
+  }
+  if (peaks_w.empty() || !(fraction > 0)) return sensor.exposure_s;
+  std::sort(peaks_w.begin(), peaks_w.end(), std::greater<>());
+  const auto wanted = static_cast<size_t>(std::ceil(std::min(1.0, fraction) * peaks_w.size()));
+  const double faintest_saturated_w = peaks_w[std::max<size_t>(1, wanted) - 1];
+  // A hair above: the faintest of them must clip, not land exactly on the well.
+  return 1.000001 * sensor.full_well_e / (faintest_saturated_w * sensor.gain_e_per_j);
 }
 
 }  // namespace facetlab::render

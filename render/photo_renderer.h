@@ -44,6 +44,7 @@ struct RenderedTrace {
   double outside_w = 0.0;  // fell outside the image, or could not be projected
   double hole_w = 0.0;     // fell into the laser hole
   double masked_w = 0.0;   // fell on masked pixels
+  double peak_w = 0.0;     // its brightest pixel (its own light only)
   // Energy centroid of the deposited energy in the image (before speckle, noise and
   // saturation); none when nothing reached the image.
   std::optional<Eigen::Vector2d> pixel;
@@ -94,6 +95,13 @@ Photo photograph(RenderedLight light, const RenderOptions& options, const Sensor
 // fraction x full well (before speckle and ambient light); the sensor's own exposure when
 // no light reached the image.
 double exposure_for_peak(const RenderedLight& light, const SensorSettings& sensor, double fraction);
+
+// The exposure (s) at which `fraction` (in (0, 1]) of the visible traces saturate: their
+// own brightest pixel's mean collects at least the full well (before speckle and ambient
+// light). Lab photos of faint beams are exposed so (thesis ch. 4.4): most bright traces
+// clip. The sensor's own exposure when no visible trace has light.
+double exposure_for_saturated_fraction(const RenderedLight& light, const SensorSettings& sensor,
+                                       double fraction);
 
 // The photo-electron image before noise: flux x exposure x gain x speckle + ambient.
 cv::Mat mean_electrons(const RenderedLight& light, const RenderOptions& options,

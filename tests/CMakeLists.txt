@@ -64,6 +64,7 @@ facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
   board_renderer_test.cc
+  photo_classes_test.cc
   photo_renderer_test.cc)
 facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   background_test.cc

@@ -36,7 +36,8 @@ struct RenderArguments {
   std::string noise = "on";
   std::uint64_t seed = 1;
   double girdle_diameter_mm = 0.0;
-  double peak_fraction = 0.0;  // > 0: choose the exposure from the light
+  double peak_fraction = 0.0;      // > 0: choose the exposure from the light
+  double saturate_fraction = 0.0;  // > 0: expose so that this fraction of the traces clips
   render::RenderOptions render;
   render::SensorSettings sensor;
 };
@@ -61,6 +62,14 @@ void check_arguments(const RenderArguments& a) {
   if (!(a.peak_fraction >= 0 && a.peak_fraction <= 100)) {
     throw InputError(located("--auto-exposure", std::to_string(a.peak_fraction),
                              "must be a fraction of the full well in (0, 100]"));
+  }
+  if (!(a.saturate_fraction >= 0 && a.saturate_fraction <= 1)) {
+    throw InputError(located("--saturate-fraction", std::to_string(a.saturate_fraction),
+                             "must be a fraction of the visible traces in (0, 1]"));
+  }
+  if (a.saturate_fraction > 0 && a.peak_fraction > 0) {
+    throw InputError(located("--saturate-fraction", std::to_string(a.saturate_fraction),
+                             "choose one of --auto-exposure and --saturate-fraction"));
   }
 }
 
@@ -103,6 +112,10 @@ void run_render(const RenderArguments& arguments) {
   render::RenderedLight light = render::render_light(rig, result, a.render);
   if (a.peak_fraction > 0) {
     a.sensor.exposure_s = render::exposure_for_peak(light, a.sensor, a.peak_fraction);
+  }
+  if (a.saturate_fraction > 0) {
+    a.sensor.exposure_s =
+        render::exposure_for_saturated_fraction(light, a.sensor, a.saturate_fraction);
   }
   const render::Photo photo = render::photograph(std::move(light), a.render, a.sensor, a.seed);
 
@@ -221,6 +234,9 @@ void add_render_command(CLI::App& app) {
   render->add_option("--auto-exposure", a->peak_fraction,
                      "Instead of --exposure-s: expose so that the brightest pixel collects this "
                      "fraction of the full well (e.g. 0.8; > 1 saturates), dimensionless");
+  render->add_option("--saturate-fraction", a->saturate_fraction,
+                     "Instead of --exposure-s: expose so that this fraction of the visible traces "
+                     "saturate (e.g. 0.7, as lab photos of faint beams are), dimensionless");
   render
       ->add_option("--gain-e-per-j", s.gain_e_per_j,
                    "Photo-electrons per joule of beam energy on the screen, e-/(W s)")
