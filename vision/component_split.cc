@@ -113,8 +113,13 @@ Flood flood(const Planes& planes, const std::vector<cv::Point>& pixels, cv::Rect
         const double noise =
             std::sqrt(variance_factor * (variance_at(planes, o.pixel.x, o.pixel.y, o.value) +
                                          variance_at(planes, p.x, p.y, x)));
-        const bool significant =
-            dip > options.split_sigma * noise && dip > options.split_fraction * o.value;
+        // A saturated pixel that joins two saturated regions joins one plateau: what looks
+        // like a dip there is the smoothing of a thin part of a clipped flat top (a sharp
+        // sliver), not light between two traces.
+        const bool one_plateau =
+            planes.saturated->at<uchar>(p) != 0 && planes.saturated->at<uchar>(o.pixel) != 0;
+        const bool significant = !one_plateau && dip > options.split_sigma * noise &&
+                                 dip > options.split_fraction * o.value;
         if (!significant) {
           out.regions.attach(other, mine);
         } else {

@@ -15,6 +15,8 @@ const char* method_name(CentroidMethod method) {
       return "gaussian_fit_unsaturated";
     case CentroidMethod::kBlendFit:
       return "blend_fit";
+    case CentroidMethod::kSaturatedMoments:
+      return "moments_saturated";
   }
   return "moments";
 }

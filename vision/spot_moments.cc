@@ -11,6 +11,19 @@ namespace {
 
 constexpr double kTwoLn2 = 1.3862943611198906;  // 2 ln 2: a Gaussian's half-maximum area / (pi s^2)
 
+// A saturated pixel with a 4-neighbour that is not (or the image border).
+bool plateau_outline(const Planes& planes, int x, int y) {
+  const cv::Mat& saturated = *planes.saturated;
+  const int dx[4] = {1, -1, 0, 0};
+  const int dy[4] = {0, 0, 1, -1};
+  for (int k = 0; k < 4; ++k) {
+    const int nx = x + dx[k], ny = y + dy[k];
+    if (nx < 0 || ny < 0 || nx >= saturated.cols || ny >= saturated.rows) return true;
+    if (!saturated.at<uchar>(ny, nx)) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 RegionSummary summarise(const Planes& planes, const std::vector<cv::Point>& pixels) {
@@ -81,7 +94,9 @@ cv::Rect grown_window(const Planes& planes, const Component& own, int margin_px,
 // window holds all of the light (the radius rule in moments_radius), so no bias; the
 // window only limits the noise. Unusable pixels (saturated, ignored) and pixels outside
 // the trace image's window are left out.
-bool windowed_moments(const Planes& planes, const TraceImage& image, double radius, Trace* trace) {
+bool windowed_moments(const Planes& planes, const TraceImage& image, double radius, Trace* trace,
+                      bool keep_clipped) {
+  const uchar unusable = keep_clipped ? kIgnored : kUnusable;
   const cv::Rect bounds(image.origin, image.values.size());
   auto box_of = [&](double u, double v) {
     const int x0 = static_cast<int>(std::floor(u - radius - 1));
@@ -92,7 +107,7 @@ bool windowed_moments(const Planes& planes, const TraceImage& image, double radi
   };
   auto weight = [&](int x, int y, double u, double v) {
     const double a = std::clamp(radius + 0.5 - length(x - u, y - v), 0.0, 1.0);
-    if (a <= 0 || !image.in_window(x, y) || unusable_at(planes, x, y)) return 0.0;
+    if (a <= 0 || !image.in_window(x, y) || (planes.flags->at<uchar>(y, x) & unusable)) return 0.0;
     return a;
   };
   double u = trace->u, v = trace->v;
@@ -126,7 +141,13 @@ bool windowed_moments(const Planes& planes, const TraceImage& image, double radi
       const double a = weight(x, y, u, v);
       if (a <= 0) continue;
       const double r = image.value(x, y);
-      const double var = image.variance(planes, x, y);
+      // A clipped pixel reads the top code whatever the light: no noise, but on the
+      // plateau's outline it stands for a pixel the trace may cover only in part
+      // (clipped at any coverage above saturation / its true level): its weight is
+      // uncertain by a uniform share of its value, variance value^2 / 12.
+      const double var = planes.saturated->at<uchar>(y, x)
+                             ? (plateau_outline(planes, x, y) ? r * r / 12.0 : 0.0)
+                             : image.variance(planes, x, y);
       const double du = x - u, dv = y - v;
       f += a * r;
       var_f += a * a * var;

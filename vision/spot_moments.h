@@ -31,7 +31,11 @@ cv::Rect grown_window(const Planes& planes, const Component& own, int margin_px,
 // Centre, flux, second moments and their sigmas from the first moments in a circular
 // window of `radius` px re-centred until it stops moving, starting at (trace->u,
 // trace->v). False (and *trace untouched) when the window holds no light or runs off.
-bool windowed_moments(const Planes& planes, const TraceImage& image, double radius, Trace* trace);
+// keep_clipped: saturated pixels and their neighbours count at their (clipped) values,
+// which for a trace of uniform irradiance (a polygon's flat top, thesis ch. 8.1) keeps
+// the centroid where the light is; otherwise they are left out.
+bool windowed_moments(const Planes& planes, const TraceImage& image, double radius, Trace* trace,
+                      bool keep_clipped = false);
 
 // Radius of the moment window for a trace of this summary: large enough for all its light.
 double moments_radius(const RegionSummary& summary, double margin_px, bool saturated);

@@ -58,7 +58,8 @@ struct DetectOptions {
   bool refine_background = false;  // second background pass with the traces masked
 };
 
-enum class CentroidMethod { kMoments, kGaussianFit, kBlendFit };
+// kSaturatedMoments: moments with the clipped pixels at their values (a saturated trace).
+enum class CentroidMethod { kMoments, kGaussianFit, kBlendFit, kSaturatedMoments };
 
 struct Trace {
   int id = 0;

@@ -17,8 +17,9 @@ using testing::PlanesFixture;
 using testing::point_gaussians;
 using testing::Spot;
 
-// Peak 5x full well: the core clips, the Gaussian fit on the flank must stay within
-// 0.1 px of the truth (mean bias over 64 spots) and each centre within 0.2 px.
+// Peak 5x full well: the core clips; the centre (moments with the clipped pixels, a
+// symmetric spot clipped symmetrically) must stay within 0.1 px of the truth (mean bias
+// over 64 spots) and each within 0.2 px; the flank fit fills in the flux.
 TEST(GaussianFit, SaturatedSpotsCentroidBias) {
   Camera c;
   c.width = c.height = 256;
@@ -32,7 +33,7 @@ TEST(GaussianFit, SaturatedSpotsCentroidBias) {
   for (std::size_t i = 0; i < spots.size(); ++i) {
     ASSERT_LT(matches[i].distance, 0.2) << i;
     EXPECT_TRUE(matches[i].trace->saturated);
-    EXPECT_EQ(matches[i].trace->method, CentroidMethod::kGaussianFit);
+    EXPECT_EQ(matches[i].trace->method, CentroidMethod::kSaturatedMoments);
     bias_u += matches[i].trace->u - spots[i].u;
     bias_v += matches[i].trace->v - spots[i].v;
     flux_ratio += matches[i].trace->flux / (spots[i].flux_e / c.gain_e_per_dn);
