@@ -260,6 +260,7 @@ LinearImage linearise(const cv::Mat& image, const Linearisation& linearisation,
   const double saturated_from = kSaturationFraction * saturation_code;
   LinearImage out;
   out.bit_depth = depth == CV_8U ? 8 : 16;
+  out.code_values = table;
   out.saturation_level = linear_from_code(saturation_code, full_scale, linearisation);
   out.values.create(image.rows, image.cols, CV_32F);
   if (channels == 1) {
@@ -302,6 +303,16 @@ LinearImage linearise(const cv::Mat& image, const Linearisation& linearisation,
     }
   }
   return out;
+}
+
+double quantisation_variance(const LinearImage& image, double level) {
+  const std::vector<float>& codes = image.code_values;
+  if (codes.size() < 2) return 1.0 / 12.0;
+  // The first code above the level and the one below it.
+  const auto upper = std::upper_bound(codes.begin(), codes.end(), static_cast<float>(level));
+  const std::size_t high = std::clamp<std::size_t>(upper - codes.begin(), 1, codes.size() - 1);
+  const double step = codes[high] - codes[high - 1];
+  return step * step / 12.0;
 }
 
 Background estimate_background(const cv::Mat& values, const cv::Mat& excluded,

@@ -31,7 +31,16 @@ struct LinearImage {
   cv::Mat saturated;            // CV_8U, 255 where the stored code is at/near the top
   double saturation_level = 0;  // linear value of the top code
   int bit_depth = 0;            // 8 or 16 (of the stored image)
+  // Linear value of each stored code (256 or 65536 entries): the size of a code step,
+  // whose rounding is noise of its own (quantisation_variance).
+  std::vector<float> code_values;
 };
+
+// Variance the rounding to whole codes adds at linear level `level`: step^2 / 12 for the
+// step between the codes around it (1/12 DN^2 for a linear camera). A background whose
+// noise is below a step reads one or two codes, and its measured scatter then says
+// little of how far a code may stray; the detector adds this to the measured noise.
+double quantisation_variance(const LinearImage& image, double level);
 
 // Fraction of the top code from which a stored code counts as saturated: cameras clip a
 // little below the top and their response bends before it.

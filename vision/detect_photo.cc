@@ -102,13 +102,10 @@ DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const rig::Rig
   if (!options.hole) options.hole = hole_in_pixels(rig);
 
   DetectPhotoResult out;
+  options.max_saturated_fraction = request.max_saturated_fraction;
   out.detections = detect_traces(std::move(linear), options);
-  if (out.detections.saturated_fraction > request.max_saturated_fraction) {
-    char percent[32];
-    std::snprintf(percent, sizeof percent, "%.0f%%", 100 * out.detections.saturated_fraction);
-    throw InputError(located(request.photo_name, "",
-                             std::string("over-exposed: ") + percent +
-                                 " of the pixels are saturated (shorten the exposure)"));
+  if (!out.detections.refusal.empty()) {
+    throw InputError(located(request.photo_name, "", out.detections.refusal));
   }
   out.protrusions = find_protrusions(out.detections, out.detections.saturated, request.protrusions);
   if (out.detections.traces.empty()) {

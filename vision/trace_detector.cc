@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
+#include <string>
 #include <utility>
 
 #include "util/math.h"
@@ -30,6 +32,22 @@ double estimate_gain(const Background& background, const DetectOptions& options)
   const double variance = background.median_noise * background.median_noise;
   if (!(above_black > 0) || !(variance > 0)) return 1.0;
   return std::clamp(above_black / variance, 1e-3, 1e6);
+}
+
+// The rounding to whole codes, added to each cell's measured noise: where the noise is
+// below a code step (an 8-bit photo of a dim screen) the background reads one or two codes
+// and patches of the higher one would otherwise stand many "sigmas" above the level.
+void add_quantisation_noise(const LinearImage& image, Background* background) {
+  for (int r = 0; r < background->noise_grid.rows; ++r) {
+    for (int c = 0; c < background->noise_grid.cols; ++c) {
+      float& noise = background->noise_grid.at<float>(r, c);
+      const double q = quantisation_variance(image, background->level_grid.at<float>(r, c));
+      noise = static_cast<float>(std::sqrt(noise * noise + q));
+    }
+  }
+  std::vector<float> noises(background->noise_grid.begin<float>(),
+                            background->noise_grid.end<float>());
+  background->median_noise = noises.empty() ? 0.0 : upper_median_in_place(noises);
 }
 
 // The second background pass: the residual with everything above 3 sigma (and the flagged
@@ -60,11 +78,24 @@ Background refine_background(const LinearImage& image, const cv::Mat& flags,
 void measure_component(const Planes& planes, const Component& component,
                        const DetectOptions& options, std::vector<Trace>* traces) {
   std::vector<double> saddle_fraction;
-  const auto regions =
-      detail::split_component(planes, component.pixels, component.box, options, &saddle_fraction);
+  // A huge component (a merged field of plateaus) is measured whole: bounded work.
+  const auto regions = static_cast<int>(component.pixels.size()) > options.max_split_pixels
+                           ? std::vector<std::vector<cv::Point>>{component.pixels}
+                           : detail::split_component(planes, component.pixels, component.box,
+                                                     options, &saddle_fraction);
   std::vector<RegionSummary> summaries;
   for (const auto& region : regions) summaries.push_back(detail::summarise(planes, region));
   const double margin = options.window_margin_px;
+  // More touching traces than the templates can share out in bounded work (each round
+  // costs traces x patch pixels): each region is taken as it is.
+  constexpr std::size_t kMaxTemplateTraces = 64;
+  if (regions.size() > kMaxTemplateTraces) {
+    for (std::size_t k = 0; k < regions.size(); ++k) {
+      traces->push_back(detail::region_trace(planes, summaries[k], regions[k]));
+      traces->back().blended = true;
+    }
+    return;
+  }
   if (regions.size() > 1) {
     const double overlap = *std::max_element(saddle_fraction.begin(), saddle_fraction.end());
     if (overlap > options.blend_fit_saddle_fraction &&
@@ -106,6 +137,26 @@ double saturated_fraction(const cv::Mat& saturated, const cv::Mat& flags) {
              : 0;
 }
 
+// The fraction of the pixels not ignored that carry `bit`.
+double flagged_fraction(const cv::Mat& flags, uchar bit) {
+  long considered = 0, flagged = 0;
+  for (int y = 0; y < flags.rows; ++y) {
+    const uchar* f = flags.ptr<uchar>(y);
+    for (int x = 0; x < flags.cols; ++x) {
+      if (f[x] & detail::kIgnored) continue;
+      ++considered;
+      flagged += (f[x] & bit) ? 1 : 0;
+    }
+  }
+  return considered > 0 ? static_cast<double>(flagged) / static_cast<double>(considered) : 0;
+}
+
+std::string percent_text(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f%%", 100 * fraction);
+  return text;
+}
+
 // The detection proper; `residual` is the buffer the residual is written to, which may be
 // image.values itself (detect_traces(LinearImage&&)).
 DetectionResult detect(const LinearImage& image, cv::Mat residual, const DetectOptions& options) {
@@ -119,9 +170,17 @@ DetectionResult detect(const LinearImage& image, cv::Mat residual, const DetectO
   // At or next to saturation, or ignored: neither background nor centre may use these.
   cv::Mat flags = detail::initial_flags(image.saturated, result.ignored);
 
+  result.saturated_fraction = saturated_fraction(image.saturated, flags);
+  if (result.saturated_fraction > options.max_saturated_fraction) {
+    result.refusal = "over-exposed: " + percent_text(result.saturated_fraction) +
+                     " of the pixels are saturated (shorten the exposure)";
+    return result;
+  }
+
   // One background pass: sigma clipping drops the trace pixels of a cell, and a cell a
   // trace dominates is replaced by its neighbours' median; optionally a second pass.
   result.background = estimate_background(values, flags, options.background);
+  add_quantisation_noise(image, &result.background);
   detail::subtract_background(values, result.background, residual);
   if (options.refine_background) {
     result.background = refine_background(image, flags, result.background, options, residual);
@@ -132,6 +191,17 @@ DetectionResult detect(const LinearImage& image, cv::Mat residual, const DetectO
   detail::threshold_filtered(residual, result.background, image.saturated,
                              options.smoothing_sigma_px, options.min_snr, options.grow_snr,
                              detail::kSeed, detail::kGrow, flags, &seeds);
+  const double signal_fraction = flagged_fraction(flags, detail::kGrow);
+  if (signal_fraction > options.max_signal_fraction) {
+    result.refusal = percent_text(signal_fraction) +
+                     " of the pixels stand above the noise: the background and noise model "
+                     "does not describe this photo (noise clipped at black? set a black "
+                     "level above the read noise)";
+    result.traces.clear();
+    result.residual = residual;
+    result.components = flags;
+    return result;
+  }
   const std::vector<Component> components = detail::grow_components(seeds, flags);
 
   Planes planes;
@@ -152,7 +222,6 @@ DetectionResult detect(const LinearImage& image, cv::Mat residual, const DetectO
             [](const Trace& a, const Trace& b) { return a.flux > b.flux; });
   for (std::size_t i = 0; i < result.traces.size(); ++i) result.traces[i].id = static_cast<int>(i);
 
-  result.saturated_fraction = saturated_fraction(image.saturated, flags);
   result.residual = residual;
   result.components = flags;
   return result;

@@ -56,6 +56,15 @@ struct DetectOptions {
   std::optional<PixelCircle> hole;  // the laser hole, ignored
   BackgroundOptions background;
   bool refine_background = false;  // second background pass with the traces masked
+  // Bounded work: a photo with more of its pixels saturated, or standing above the grow
+  // threshold, is refused (DetectionResult::refusal) before any per-trace work. Real
+  // screen photos have traces on a few per cent of the pixels; a photo whose noise the
+  // background model misjudges (noise clipped at black, say) would flag most of them.
+  double max_saturated_fraction = 0.5;
+  double max_signal_fraction = 0.25;
+  // Larger components are measured whole, without splitting them into touching traces
+  // (the split and the templates cost grows with pixels x traces).
+  int max_split_pixels = 200000;
 };
 
 // kSaturatedMoments: moments with the clipped pixels at their values (a saturated trace).
@@ -92,6 +101,8 @@ struct DetectionResult {
   double gain_e_per_dn = 0;
   double saturation_level = 0;
   double saturated_fraction = 0;  // of the pixels not ignored
+  // Non-empty when the photo was refused (no traces then): why, in words.
+  std::string refusal;
 };
 
 DetectionResult detect_traces(const LinearImage& image, const DetectOptions& options);

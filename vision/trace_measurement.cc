@@ -49,6 +49,18 @@ Trace measure_single(const Planes& planes, const TraceImage& image, const Region
   }
   Trace trial = t;
   if (windowed_moments(planes, image, radius, &trial) && plausible(trial, summary)) return trial;
+  return region_trace(planes, summary, pixels);
+}
+
+Trace region_trace(const Planes& planes, const RegionSummary& summary,
+                   const std::vector<cv::Point>& pixels) {
+  Trace t;
+  t.u = summary.centroid_u;
+  t.v = summary.centroid_v;
+  t.area_px = static_cast<int>(pixels.size());
+  t.saturated_px = summary.saturated_px;
+  t.saturated = summary.saturated_px > 0;
+  t.peak_snr = summary.peak / noise_of(planes, summary.peak_pixel.x, summary.peak_pixel.y);
   double f = 0;
   for (const auto& p : pixels) f += std::max(0.0f, planes.residual->at<float>(p));
   t.flux = f;

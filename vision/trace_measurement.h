@@ -20,4 +20,9 @@ bool plausible(const Trace& trace, const RegionSummary& summary);
 Trace measure_single(const Planes& planes, const TraceImage& image, const RegionSummary& summary,
                      const std::vector<cv::Point>& pixels, double margin_px);
 
+// The cheap last resort: the region's positive-value centroid and flux, sigma its size
+// over the square root of its peak SNR.
+Trace region_trace(const Planes& planes, const RegionSummary& summary,
+                   const std::vector<cv::Point>& pixels);
+
 }  // namespace facetlab::vision::detail
