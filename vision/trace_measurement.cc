@@ -18,13 +18,8 @@ bool plausible(const Trace& t, const RegionSummary& summary) {
 
 Trace measure_single(const Planes& planes, const TraceImage& image, const RegionSummary& summary,
                      const std::vector<cv::Point>& pixels, double margin_px) {
-  Trace t;
-  t.u = summary.centroid_u;
-  t.v = summary.centroid_v;
-  t.area_px = static_cast<int>(pixels.size());
-  t.saturated_px = summary.saturated_px;
-  t.saturated = summary.saturated_px > 0;
-  t.peak_snr = summary.peak / noise_of(planes, summary.peak_pixel.x, summary.peak_pixel.y);
+  // The last resort first: every estimate below starts from it and falls back to it.
+  const Trace t = region_trace(planes, summary, pixels);
   const double radius = moments_radius(summary, margin_px, t.saturated);
   if (t.saturated) {
     // A saturated trace is mostly a clipped flat top with hard, blurred edges: its
@@ -49,7 +44,7 @@ Trace measure_single(const Planes& planes, const TraceImage& image, const Region
   }
   Trace trial = t;
   if (windowed_moments(planes, image, radius, &trial) && plausible(trial, summary)) return trial;
-  return region_trace(planes, summary, pixels);
+  return t;
 }
 
 Trace region_trace(const Planes& planes, const RegionSummary& summary,
