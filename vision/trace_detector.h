@@ -12,8 +12,10 @@
 //     a soft-edged circular window large enough for the whole trace (its pixels above a
 //     fifth of the peak + a margin), re-centred until it stops moving: the energy centroid
 //     the renderer's truth uses, whatever the trace's shape (no binary blob centroid);
-//   * saturated: pixels at or next to saturation are dropped and an elliptical 2D
-//     Gaussian is fitted to the unsaturated flank (Levenberg-Marquardt, cv::solve);
+//   * saturated: the same moments with the clipped pixels at their values (a clipped flat
+//     top keeps its centroid); an elliptical Gaussian fitted to the unsaturated flank
+//     (Levenberg-Marquardt, cv::solve) fills in the hidden flux, and is the fallback;
+//     every estimate is checked for plausibility;
 //   * touching, overlapping little: the light shared out by symmetric, monotonic templates
 //     and each share measured as above; overlapping much: circular Gaussians fitted jointly.
 // Uncertainties propagate per-pixel variance = background noise^2 + signal / gain.
