@@ -2,6 +2,7 @@
 # calibration boards, each with its truth.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco)
 add_library(facetlab_render STATIC
+  beam_profile.cc
   board_renderer.cc
   energy_buffer.cc
   photo_renderer.cc

@@ -48,8 +48,8 @@ struct TraceAccumulator {
 
 void render_trace(const Rig& rig, const Projector& projector,
                   const std::optional<Eigen::AlignedBox2d>& view, const forward::ExitBeam& beam,
-                  const RenderOptions& options, const std::vector<double>& kernel,
-                  const TraceAccumulator& out) {
+                  const RenderOptions& options, const ExitBeamProfile& profile,
+                  const std::vector<double>& kernel, const TraceAccumulator& out) {
   RenderedTrace& trace = *out.trace;
   const TraceSource source = trace_source(beam);
   if (source.polygon.size() < 3) {
@@ -102,10 +102,18 @@ void render_trace(const Rig& rig, const Projector& projector,
   }
   const bool by_area = area_integration(options);
   Vector2d moment_error = Vector2d::Zero();  // the pixel grid's shift of the first moment
+  // A beam profile weights each cell by the input irradiance its light left from; the
+  // trace's flux becomes the weighted sum (culled and unprojectable parts count unweighted).
+  double weighted_flux_w = subdivision.outside_w;
   for (const CellGrid& grid : grids) {
-    const double e = grid.energy_per_cell_w;
     for_each_cell(grid, [&](const ImagedPoint& a, const ImagedPoint& b, const ImagedPoint& c) {
-      if (!a.projected() || !b.projected() || !c.projected()) return;  // stays "outside"
+      double e = grid.energy_per_cell_w;
+      if (!a.projected() || !b.projected() || !c.projected()) {
+        weighted_flux_w += e;
+        return;  // stays "outside"
+      }
+      e *= profile.weight_at((a.screen + b.screen + c.screen) / 3.0);
+      weighted_flux_w += e;
       if (in_screen_hole(rig.screen, (a.screen + b.screen + c.screen) / 3.0)) {
         trace.hole_w += e;
         return;
@@ -119,6 +127,7 @@ void render_trace(const Rig& rig, const Projector& projector,
       }
     });
   }
+  if (!profile.flat) trace.flux_w = weighted_flux_w;
   blur_buffer(kernel, &buffer);
   double sum_u = 0;
   double sum_v = 0;
@@ -260,7 +269,10 @@ RenderedLight render_light(const Rig& rig, const forward::TraceResult& result,
     trace.flux_w = beam.flux_w;
     trace.on_screen = beam.screen.has_value();
     if (trace.on_screen) {
-      render_trace(rig, projector, view, beam, options, kernel,
+      const ExitBeamProfile flat;
+      const ExitBeamProfile& profile =
+          index < options.beam_profiles.size() ? options.beam_profiles[index] : flat;
+      render_trace(rig, projector, view, beam, options, profile, kernel,
                    {&trace, &light.flux_w, &options.mask});
       trace.visible = trace.pixel && visible_at(rig, options.mask, *trace.pixel);
       light.totals.screen_w += trace.flux_w;

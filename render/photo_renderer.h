@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "forward/trace_result.h"
+#include "render/beam_profile.h"
 #include "render/sensor_model.h"
 #include "rig/rig.h"
 
@@ -31,6 +32,9 @@ struct RenderOptions {
   double max_cell_px = 1.0;       // longest side of a cross-section cell in the image
   double ambient_e_per_px = 0.0;  // room light on the screen, photo-electrons per pixel
   cv::Mat mask;  // optional CV_8U of the image size: 0 = masked dark (an occluder at the lens)
+  // The laser's profile carried to each exit beam (render/beam_profile.h), one per exit
+  // beam in order; empty: flat-top (uniform irradiance over every cross-section).
+  std::vector<ExitBeamProfile> beam_profiles;
 };
 
 // Throws InputError ("render: FIELD: problem").

@@ -77,6 +77,8 @@ nlohmann::json render_truth_to_json(const RenderRecord& record) {
                           {"input_W", result.energy.input_w}}},
                         {"traces", traces},
                         {"rig", rig_to_json(*record.rig)}};
+  out["render"]["beam_profile"] = {{"kind", beam_profile_name(record.beam_profile.kind)},
+                                   {"radius_1e2_mm", record.beam_profile.radius_1e2_mm}};
   if (record.scene) out["scene"] = forward::scene_to_json(*record.scene);
   return out;
 }

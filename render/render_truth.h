@@ -27,7 +27,8 @@ struct RenderRecord {
   RenderOptions options;
   SensorSettings sensor;
   std::uint64_t seed = 0;
-  std::string mask_path;  // the mask's file, when one was given
+  std::string mask_path;     // the mask's file, when one was given
+  BeamProfile beam_profile;  // the laser's profile the traces were drawn with
 };
 
 nlohmann::json sensor_to_json(const SensorSettings& sensor);

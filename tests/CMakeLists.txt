@@ -63,6 +63,7 @@ facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   rig_json_test.cc
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
+  beam_profile_test.cc
   board_renderer_test.cc
   photo_classes_test.cc
   photo_renderer_test.cc)

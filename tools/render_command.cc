@@ -38,6 +38,8 @@ struct RenderArguments {
   double girdle_diameter_mm = 0.0;
   double peak_fraction = 0.0;      // > 0: choose the exposure from the light
   double saturate_fraction = 0.0;  // > 0: expose so that this fraction of the traces clips
+  std::string beam_profile = "flat-top";
+  render::BeamProfile profile;
   render::RenderOptions render;
   render::SensorSettings sensor;
 };
@@ -59,6 +61,11 @@ void check_photo_arguments(const std::string& out_path, const render::SensorSett
 // Checked before tracing, so that no work is wasted on arguments that cannot succeed.
 void check_arguments(const RenderArguments& a) {
   check_photo_arguments(a.out_path, a.sensor, a.noise);
+  render::parse_beam_profile(a.beam_profile, "--beam-profile");
+  if (!(a.profile.radius_1e2_mm >= 0)) {
+    throw InputError(located("--beam-radius-mm", std::to_string(a.profile.radius_1e2_mm),
+                             "must be >= 0 mm (0 = the footprint's radius)"));
+  }
   if (!(a.peak_fraction >= 0 && a.peak_fraction <= 100)) {
     throw InputError(located("--auto-exposure", std::to_string(a.peak_fraction),
                              "must be a fraction of the full well in (0, 100]"));
@@ -108,7 +115,11 @@ void run_render(const RenderArguments& arguments) {
   const forward::Stone stone = forward::read_stone_file(a.stone_path, asc);
   const forward::Scene scene =
       a.scene_path.empty() ? rig::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
-  const forward::TraceResult result = forward::trace_scene(stone, scene);
+  a.profile.kind = render::parse_beam_profile(a.beam_profile, "--beam-profile");
+  forward::TraceOptions trace_options;
+  trace_options.record_tree = a.profile.kind != render::BeamProfileKind::kFlatTop;
+  const forward::TraceResult result = forward::trace_scene(stone, scene, trace_options);
+  a.render.beam_profiles = render::exit_beam_profiles(stone, scene, result, a.profile);
   render::RenderedLight light = render::render_light(rig, result, a.render);
   if (a.peak_fraction > 0) {
     a.sensor.exposure_s = render::exposure_for_peak(light, a.sensor, a.peak_fraction);
@@ -128,6 +139,7 @@ void run_render(const RenderArguments& arguments) {
   record.sensor = a.sensor;
   record.seed = a.seed;
   record.mask_path = a.mask_path;
+  record.beam_profile = a.profile;
   const std::string png = encode_png(photo.image, a.out_path);
   const std::string truth = dump_json(render::render_truth_to_json(record));
   write_file_atomically(a.out_path, png);
@@ -259,6 +271,12 @@ void add_render_command(CLI::App& app) {
       ->add_option("--speckle-grain-px", s.speckle_grain_px,
                    "Laser speckle grain, px (0: no speckle)")
       ->capture_default_str();
+  render
+      ->add_option("--beam-profile", a->beam_profile,
+                   "The laser's irradiance over its footprint: flat-top or gaussian")
+      ->capture_default_str();
+  render->add_option("--beam-radius-mm", a->profile.radius_1e2_mm,
+                     "Gaussian profile's 1/e^2 radius, mm (0: the footprint's radius)");
   auto& r = a->render;
   render->add_option("--blur-px", r.blur_sigma_px, "Screen scatter + defocus, Gaussian sigma in px")
       ->capture_default_str();
