@@ -100,16 +100,21 @@ struct PhotoClass {
   double blur_px;
   int bits;
   double saturate_fraction;  // 0: the default exposure
+  bool gaussian = false;     // Gaussian laser profile (1/e^2 radius = the footprint's)
 };
-constexpr PhotoClass kClasses[] = {{"soft 16-bit, blur 1.2", 1.2, 16, 0.0},
-                                   {"demo 8-bit, blur 1.5", 1.5, 8, 0.0},
-                                   {"sharp 8-bit, 70 % saturated", 0.0, 8, 0.7},
-                                   {"sharp 16-bit, 70 % saturated", 0.0, 16, 0.7},
-                                   {"blur 0.5, 8-bit, 50 % saturated", 0.5, 8, 0.5},
-                                   {"blur 2, 8-bit, 90 % saturated", 2.0, 8, 0.9}};
+constexpr PhotoClass kClasses[] = {
+    {"soft 16-bit, blur 1.2", 1.2, 16, 0.0},
+    {"demo 8-bit, blur 1.5", 1.5, 8, 0.0},
+    {"sharp 8-bit, 70 % saturated", 0.0, 8, 0.7},
+    {"sharp 16-bit, 70 % saturated", 0.0, 16, 0.7},
+    {"blur 0.5, 8-bit, 50 % saturated", 0.5, 8, 0.5},
+    {"blur 2, 8-bit, 90 % saturated", 2.0, 8, 0.9},
+    {"Gaussian beam, sharp 8-bit, 70 % saturated", 0.0, 8, 0.7, true}};
 
 struct DemoScene {
   facetlab::rig::Rig rig;
+  facetlab::forward::Stone stone;
+  facetlab::forward::Scene scene;
   facetlab::forward::TraceResult result;
 };
 
@@ -118,8 +123,11 @@ const DemoScene& demo_scene() {
     const std::string demo = std::string(FACETLAB_SOURCE_DIR) + "/testdata/demo/";
     DemoScene s;
     s.rig = facetlab::rig::read_rig_file(demo + "lab_plane_truth_pose.json");
-    const auto stone = facetlab::forward::read_stone_file(demo + "chaton_8mm_truth.json");
-    s.result = facetlab::forward::trace_scene(stone, facetlab::rig::scene_for_rig(s.rig));
+    s.stone = facetlab::forward::read_stone_file(demo + "chaton_8mm_truth.json");
+    s.scene = facetlab::rig::scene_for_rig(s.rig);
+    facetlab::forward::TraceOptions options;
+    options.record_tree = true;  // for the Gaussian profile's maps
+    s.result = facetlab::forward::trace_scene(s.stone, s.scene, options);
     return s;
   }();
   return scene;
@@ -138,6 +146,12 @@ void BM_DetectionErrorPerPhotoClass(benchmark::State& state) {
   facetlab::render::RenderOptions render;
   render.blur_sigma_px = photo_class.blur_px;
   render.ambient_e_per_px = 30;  // the CLI's lit lab
+  if (photo_class.gaussian) {
+    facetlab::render::BeamProfile profile;
+    profile.kind = facetlab::render::BeamProfileKind::kGaussian;
+    render.beam_profiles =
+        facetlab::render::exit_beam_profiles(scene.stone, scene.scene, scene.result, profile);
+  }
   facetlab::render::RenderedLight light =
       facetlab::render::render_light(scene.rig, scene.result, render);
   facetlab::render::SensorSettings sensor;
@@ -209,7 +223,7 @@ void BM_DetectionErrorPerPhotoClass(benchmark::State& state) {
   state.counters["isolated"] = static_cast<double>(errors.size());
 }
 BENCHMARK(BM_DetectionErrorPerPhotoClass)
-    ->DenseRange(0, 5)
+    ->DenseRange(0, 6)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
