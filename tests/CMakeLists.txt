@@ -71,7 +71,9 @@ facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   rig_json_test.cc
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
+  beam_profile_test.cc
   board_renderer_test.cc
+  photo_classes_test.cc
   photo_renderer_test.cc)
 facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   background_test.cc
@@ -79,6 +81,7 @@ facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   deblend_test.cc
   detect_photo_test.cc
   gaussian_fit_test.cc
+  photo_classes_test.cc
   protrusions_test.cc
   rendered_photo_test.cc
   segmentation_test.cc

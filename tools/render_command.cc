@@ -44,7 +44,10 @@ struct RenderArguments {
   std::string noise = "on";
   std::uint64_t seed = 1;
   double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
-  double peak_fraction = 0.0;  // > 0: choose the exposure from the light
+  double peak_fraction = 0.0;      // > 0: choose the exposure from the light
+  double saturate_fraction = 0.0;  // > 0: expose so that this fraction of the traces clips
+  std::string beam_profile = "flat-top";
+  render::BeamProfile profile;
   render::RenderOptions render;
   render::SensorSettings sensor;
   OutputStyle style;
@@ -71,6 +74,17 @@ void check_photo_arguments(const std::string& out_path, const std::string& truth
     throw InputError(located("--black-level-dn", std::to_string(sensor.black_level_dn),
                              "must be below the top code " + std::to_string(int(top_code)) +
                                  " of --bits " + std::to_string(sensor.bits)));
+  }
+}
+
+// Checked before tracing, so that no work is wasted on arguments that cannot succeed (the
+// numeric ranges are checked when the options are parsed).
+void check_arguments(const RenderArguments& a) {
+  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
+  render::parse_beam_profile(a.beam_profile, "--beam-profile");
+  if (a.saturate_fraction > 0 && a.peak_fraction > 0) {
+    throw InputError(located("--saturate-fraction", std::to_string(a.saturate_fraction),
+                             "choose one of --auto-exposure and --saturate-fraction"));
   }
 }
 
@@ -101,7 +115,7 @@ std::string encode_png(const cv::Mat& image, const std::string& path) {
 
 void run_render(const RenderArguments& arguments) {
   RenderArguments a = arguments;
-  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
+  check_arguments(a);
   a.sensor.noise = a.noise == "on";
   render::validate_sensor(a.sensor);
   const rig::Rig rig = rig::read_rig_file(a.rig_path);
@@ -112,10 +126,18 @@ void run_render(const RenderArguments& arguments) {
   const forward::Stone stone = forward::read_stone_file(a.stone_path, asc);
   const forward::Scene scene =
       a.scene_path.empty() ? rig::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
-  const forward::TraceResult result = forward::trace_scene(stone, scene);
+  a.profile.kind = render::parse_beam_profile(a.beam_profile, "--beam-profile");
+  forward::TraceOptions trace_options;
+  trace_options.record_tree = a.profile.kind != render::BeamProfileKind::kFlatTop;
+  const forward::TraceResult result = forward::trace_scene(stone, scene, trace_options);
+  a.render.beam_profiles = render::exit_beam_profiles(stone, scene, result, a.profile);
   render::RenderedLight light = render::render_light(rig, result, a.render);
   if (a.peak_fraction > 0) {
     a.sensor.exposure_s = render::exposure_for_peak(light, a.sensor, a.peak_fraction);
+  }
+  if (a.saturate_fraction > 0) {
+    a.sensor.exposure_s =
+        render::exposure_for_saturated_fraction(light, a.sensor, a.saturate_fraction);
   }
   const render::Photo photo = render::photograph(std::move(light), a.render, a.sensor, a.seed);
 
@@ -128,6 +150,7 @@ void run_render(const RenderArguments& arguments) {
   record.sensor = a.sensor;
   record.seed = a.seed;
   record.mask_path = a.mask_path;
+  record.beam_profile = a.profile;
   const std::string png = encode_png(photo.image, a.out_path);
   std::vector<std::string> inputs = {a.stone_path, a.rig_path};
   if (!a.scene_path.empty()) inputs.push_back(a.scene_path);
@@ -261,6 +284,13 @@ void add_render_command(CLI::App& app) {
       ->check(number_above_up_to(0, 100))
       ->excludes(exposure);
   render
+      ->add_option("--saturate-fraction", a->saturate_fraction,
+                   "Instead of --exposure-s and --auto-exposure: expose so that this fraction of "
+                   "the visible traces saturate (e.g. 0.7, as lab photos of faint beams are), "
+                   "dimensionless")
+      ->check(number_above_up_to(0, 1))
+      ->excludes(exposure);
+  render
       ->add_option("--gain-e-per-j", s.gain_e_per_j,
                    "Photo-electrons per joule of beam energy on the screen, e-/(W s)")
       ->capture_default_str()
@@ -289,6 +319,14 @@ void add_render_command(CLI::App& app) {
                    "Laser speckle grain, px (0: no speckle)")
       ->capture_default_str()
       ->check(number_between(0, 1000));
+  render
+      ->add_option("--beam-profile", a->beam_profile,
+                   "The laser's irradiance over its footprint: flat-top or gaussian")
+      ->capture_default_str();
+  render
+      ->add_option("--beam-radius-mm", a->profile.radius_1e2_mm,
+                   "Gaussian profile's 1/e^2 radius, mm (0: the footprint's radius)")
+      ->check(non_negative_number());
   auto& r = a->render;
   render->add_option("--blur-px", r.blur_sigma_px, "Screen scatter + defocus, Gaussian sigma in px")
       ->capture_default_str()

@@ -108,8 +108,9 @@ nlohmann::json summary_json(const forward::StoneSummary& s) {
 void check_stone_output(const std::string& out_path) {
   const std::string ext = lower_extension(out_path);
   if (ext != ".json" && ext != ".asc" && ext != ".obj" && ext != ".ply" && ext != ".svg") {
-    throw InputError(located(
-        out_path, "", "unknown output extension '" + ext + "' (use .json, .asc, .obj, .ply or .svg)"));
+    throw InputError(
+        located(out_path, "",
+                "unknown output extension '" + ext + "' (use .json, .asc, .obj, .ply or .svg)"));
   }
   check_output_file("--out", out_path);
 }
@@ -294,7 +295,8 @@ void add_convert(CLI::App& stone) {
   auto style = std::make_shared<OutputStyle>();
   convert->add_option("in", *in, "Stone JSON or GemCad .asc")->required();
   // OUT as the second word or as -o/--out, like every command that writes a file.
-  CLI::Option* out_word = convert->add_option("out", *out, "Output: .json, .asc, .obj, .ply or .svg");
+  CLI::Option* out_word =
+      convert->add_option("out", *out, "Output: .json, .asc, .obj, .ply or .svg");
   convert->add_option("--out,-o", *out, "Output: .json, .asc, .obj, .ply or .svg (instead of OUT)")
       ->excludes(out_word);
   add_girdle_diameter_option(convert, girdle.get());

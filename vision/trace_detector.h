@@ -12,8 +12,10 @@
 //     a soft-edged circular window large enough for the whole trace (its pixels above a
 //     fifth of the peak + a margin), re-centred until it stops moving: the energy centroid
 //     the renderer's truth uses, whatever the trace's shape (no binary blob centroid);
-//   * saturated: pixels at or next to saturation are dropped and an elliptical 2D
-//     Gaussian is fitted to the unsaturated flank (Levenberg-Marquardt, cv::solve);
+//   * saturated: the same moments with the clipped pixels at their values (a clipped flat
+//     top keeps its centroid); an elliptical Gaussian fitted to the unsaturated flank
+//     (Levenberg-Marquardt, cv::solve) fills in the hidden flux, and is the fallback;
+//     every estimate is checked for plausibility;
 //   * touching, overlapping little: the light shared out by symmetric, monotonic templates
 //     and each share measured as above; overlapping much: circular Gaussians fitted jointly.
 // Uncertainties propagate per-pixel variance = background noise^2 + signal / gain.
@@ -56,9 +58,19 @@ struct DetectOptions {
   std::optional<PixelCircle> hole;  // the laser hole, ignored
   BackgroundOptions background;
   bool refine_background = false;  // second background pass with the traces masked
+  // Bounded work: a photo with more of its pixels saturated, or standing above the grow
+  // threshold, is refused (DetectionResult::refusal) before any per-trace work. Real
+  // screen photos have traces on a few per cent of the pixels; a photo whose noise the
+  // background model misjudges (noise clipped at black, say) would flag most of them.
+  double max_saturated_fraction = 0.5;
+  double max_signal_fraction = 0.25;
+  // Larger components are measured whole, without splitting them into touching traces
+  // (the split and the templates cost grows with pixels x traces).
+  int max_split_pixels = 200000;
 };
 
-enum class CentroidMethod { kMoments, kGaussianFit, kBlendFit };
+// kSaturatedMoments: moments with the clipped pixels at their values (a saturated trace).
+enum class CentroidMethod { kMoments, kGaussianFit, kBlendFit, kSaturatedMoments };
 
 struct Trace {
   int id = 0;
@@ -91,6 +103,8 @@ struct DetectionResult {
   double gain_e_per_dn = 0;
   double saturation_level = 0;
   double saturated_fraction = 0;  // of the pixels not ignored
+  // Non-empty when the photo was refused (no traces then): why, in words.
+  std::string refusal;
 };
 
 DetectionResult detect_traces(const LinearImage& image, const DetectOptions& options);
