@@ -2,6 +2,7 @@
 # dlib is used header-only (its Hungarian solver), so it needs no link.
 find_package(Ceres REQUIRED)
 add_library(facetlab_inverse STATIC
+  chi_square.cc
   correspondence.cc
   cut_fit.cc
   cut_model.cc
@@ -9,12 +10,14 @@ add_library(facetlab_inverse STATIC
   distance_slopes.cc
   facet_search.cc
   facet_tiers.cc
+  fit_consistency.cc
   fit_covariance.cc
   fit_json.cc
   fit_parameters.cc
   fit_problem.cc
   fit_results.cc
   fit_rounds.cc
+  fit_status.cc
   flux_agreement.cc
   gated_assignment.cc
   gauge.cc

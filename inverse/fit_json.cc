@@ -61,7 +61,28 @@ json residual_json(const TraceResidual& residual) {
           {"detected_px", pixel_json(residual.detected_px)},
           {"predicted_px", pixel_json(residual.predicted_px)},
           {"path", residual.path},
-          {"events", residual.events}};
+          {"events", residual.events},
+          {"protrusions_predicted_deg", residual.protrusions_predicted_deg},
+          {"protrusions_detected_deg", residual.protrusions_detected_deg}};
+}
+
+json chi_square_json(const ChiSquareCheck& check) {
+  return {{"chi2", number_or_null(check.chi2)},
+          {"residuals", check.residuals},
+          {"free_parameters", check.free_parameters},
+          {"dof", check.dof},
+          {"p_value", number_or_null(check.p_value)},
+          {"passed", check.passed},
+          {"sigma_scale", number_or_null(check.sigma_scale)}};
+}
+
+json consistency_json(const GroupConsistency& group) {
+  return {{"name", group.name},
+          {"traces", group.traces},
+          {"chi2", number_or_null(group.chi2)},
+          {"dof", group.dof},
+          {"p_value", number_or_null(group.p_value)},
+          {"consistent", group.consistent}};
 }
 
 json photo_json(const PhotoTraces& photo) {
@@ -103,6 +124,7 @@ json options_json(const ReconstructOptions& options) {
           {"fit_distances", options.fit_distances},
           {"flux_sigma_decades", options.flux_sigma_decades},
           {"determined_ratio", options.determined_ratio},
+          {"inflate_sigmas", options.inflate_sigmas},
           {"max_solver_iterations", options.max_solver_iterations},
           {"function_tolerance", options.function_tolerance},
           {"parameter_tolerance", options.parameter_tolerance}};
@@ -119,6 +141,8 @@ json list_json(const std::vector<Item>& items, ToJson to_json_item) {
 
 json fit_section_json(const ReconstructResult& result, const ReconstructOptions& options) {
   json fit;
+  fit["status"] = result.status;
+  fit["status_reasons"] = result.status_reasons;
   fit["model"] = stone_model_name(options.model);
   fit["rms_px"] = number_or_null(result.rms_px);
   fit["rms_cad_px"] = number_or_null(result.rms_cad_px);
@@ -128,6 +152,9 @@ json fit_section_json(const ReconstructResult& result, const ReconstructOptions&
   fit["rounds"] = result.rounds;
   fit["solver_iterations"] = result.solver_iterations;
   fit["time_s"] = number_or_null(result.time_s);
+  fit["chi_square"] = chi_square_json(result.chi_square);
+  fit["consistency"] = {{"facets", list_json(result.facet_consistency, consistency_json)},
+                        {"photos", list_json(result.photo_consistency, consistency_json)}};
   fit["parameters"] = list_json(result.parameters, parameter_json);
   fit["deviations"] = list_json(result.deviations, deviation_json);
   fit["poses"] = list_json(result.fitted_pose, pose_json);

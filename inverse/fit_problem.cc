@@ -46,16 +46,20 @@ void add_flux_residual(const ProblemSetup& setup, const MatchedTrace& m, const B
 }
 
 void add_trace_residuals(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
-                         const Blocks& blocks, ceres::Problem* problem) {
-  for (const MatchedTrace& m : matched) {
+                         const Blocks& blocks, ceres::Problem* problem,
+                         std::vector<ceres::ResidualBlockId>* trace_blocks) {
+  if (trace_blocks) trace_blocks->assign(matched.size(), nullptr);
+  for (std::size_t i = 0; i < matched.size(); ++i) {
+    const MatchedTrace& m = matched[i];
     const TracePositionCost cost = position_cost(setup, m);
     const std::vector<double*> parameter_blocks = position_blocks(cost, blocks, m.photo);
     // A path the current parameters do not allow (a refraction now beyond the critical
     // angle) cannot give a residual: leave the trace out until the next simulation.
     double residual[2];
     if (!cost(parameter_blocks.data(), residual)) continue;
-    problem->AddResidualBlock(TracePositionCost::Create(cost), trace_loss(setup, cost.sigma_px()),
-                              parameter_blocks);
+    const ceres::ResidualBlockId id = problem->AddResidualBlock(
+        TracePositionCost::Create(cost), trace_loss(setup, cost.sigma_px()), parameter_blocks);
+    if (trace_blocks) (*trace_blocks)[i] = id;
     add_flux_residual(setup, m, blocks, problem);
   }
 }
@@ -158,18 +162,25 @@ std::vector<double*> tied_model_blocks(const std::vector<double*>& value_blocks,
   return parameter_blocks;
 }
 
+void build_problem(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                   const Blocks& blocks, ceres::Problem* problem,
+                   std::vector<ceres::ResidualBlockId>* trace_blocks) {
+  add_priors(setup, blocks, problem);
+  add_trace_residuals(setup, matched, blocks, problem, trace_blocks);
+  for (int facet : setup.held.normals) problem->SetParameterBlockConstant(blocks.normals[facet]);
+  for (int facet : setup.held.distances)
+    problem->SetParameterBlockConstant(blocks.distances[facet]);
+  if (!setup.options->fit_distances || !setup.distances_free)
+    for (double* block : blocks.distances) problem->SetParameterBlockConstant(block);
+}
+
 SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
                    FitParameters* parameters, FitCovariance* covariance) {
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   const Blocks blocks = blocks_of(parameters);
-  add_priors(setup, blocks, &problem);
-  add_trace_residuals(setup, matched, blocks, &problem);
-  for (int facet : setup.held.normals) problem.SetParameterBlockConstant(blocks.normals[facet]);
-  for (int facet : setup.held.distances) problem.SetParameterBlockConstant(blocks.distances[facet]);
-  if (!setup.options->fit_distances || !setup.distances_free)
-    for (double* block : blocks.distances) problem.SetParameterBlockConstant(block);
+  build_problem(setup, matched, blocks, &problem, nullptr);
 
   const SolveOutcome outcome = run_solver(*setup.options, &problem);
   if (covariance)

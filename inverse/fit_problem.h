@@ -82,6 +82,14 @@ struct SolveOutcome {
 // Every fit, with the options' tolerances on one thread (a batch runs one fit per core).
 SolveOutcome run_solver(const ReconstructOptions& options, ceres::Problem* problem);
 
+// The free-facet problem of the matched traces at the blocks' current values, as solve()
+// fits it: the priors, a position residual per trace, the held blocks constant.
+// trace_blocks, if given, gets matched[i]'s position block (null: left out, its path not
+// allowed at these values).
+void build_problem(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,
+                   const Blocks& blocks, ceres::Problem* problem,
+                   std::vector<ceres::ResidualBlockId>* trace_blocks);
+
 // The free-facet fit of the matched traces from the parameters' current values; with a
 // covariance, also the covariance at the solution.
 SolveOutcome solve(const ProblemSetup& setup, const std::vector<MatchedTrace>& matched,

@@ -126,8 +126,8 @@ RoundMatches run_passes(const PassContext& c, int round,
                           first_pass ? first.flux_weight : state->flux_weight, state->flux_scales,
                           &selection);
     if (matches.matched.empty())
-      throw InputError("reconstruct: no predicted trace matches a detected one within " +
-                       std::to_string(gate_px) + " px: is the rig or the stone the right one?");
+      throw NothingMatched("reconstruct: no predicted trace matches a detected one within " +
+                           std::to_string(gate_px) + " px: is the rig or the stone the right one?");
     // The last pass's matches again, with its gate: its fit solved this very problem and
     // ended where this one would start, so the remaining passes would repeat it (on a
     // brilliant, a third of all passes once the gate is at its last value).
@@ -213,7 +213,7 @@ RoundMatches best_first_round(const PassContext& c, const RoundPlan& plan,
     }
   }
   if (best_score < 0)
-    throw InputError(
+    throw NothingMatched(
         "reconstruct: no predicted trace matches a detected one: is the rig or the "
         "stone the right one?");
   *state = std::move(best_state);

@@ -14,6 +14,7 @@
 #include "inverse/flux_agreement.h"
 #include "inverse/reconstruct.h"
 #include "inverse/round_matching.h"
+#include "util/error.h"
 
 namespace facetlab::inverse {
 
@@ -41,6 +42,13 @@ struct PassContext {
 struct RoundsOutcome {
   RoundMatches matches;
   std::vector<std::vector<PredictedBeam>> cad_prediction;  // per photo
+};
+
+// What the rounds throw when no predicted trace matches a detected one: the fit then
+// reports the CAD, with status "unreliable" (inverse/fit_status.h).
+class NothingMatched : public InputError {
+ public:
+  using InputError::InputError;
 };
 
 // Runs the rounds from `start` (state->parameters) until the matches settle with the

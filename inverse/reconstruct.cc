@@ -11,6 +11,7 @@
 #include "inverse/fit_parameters.h"
 #include "inverse/fit_problem.h"
 #include "inverse/fit_rounds.h"
+#include "inverse/fit_status.h"
 #include "inverse/held_parameters.h"
 #include "inverse/result_assembly.h"
 #include "inverse/round_matching.h"
@@ -52,6 +53,24 @@ void validate_inputs(const forward::Stone& cad, const std::vector<PhotoObservati
 // on `start` with the CAD tolerances as its spread (the tolerance says how far a facet
 // strays from its cut), and a facet the photos do not determine is held there; the seats'
 // prior stays centred on the nominal seat.
+HeldFacets all_facets_held(std::size_t facets) {
+  HeldFacets held;
+  for (std::size_t f = 0; f < facets; ++f) {
+    held.normals.insert(static_cast<int>(f));
+    held.distances.insert(static_cast<int>(f));
+  }
+  return held;
+}
+
+// A fit whose final match is empty determined nothing: every parameter keeps its prior sigma.
+void hold_every_parameter(ReconstructResult* result) {
+  for (FittedParameter& p : result->parameters) {
+    p.sigma = p.prior_sigma;
+    p.determined = false;
+  }
+  result->rms_px = result->rms_cad_px = NAN;
+}
+
 struct StageOutcome {
   ReconstructResult result;
   FitParameters parameters;  // the solver's (prior gauge)
@@ -94,24 +113,41 @@ StageOutcome fit_stage(const forward::Stone& cad, const std::vector<PhotoObserva
   context.options = &options;
   context.result = &result;
   context.progress = progress;
-  const RoundsOutcome rounds = run_rounds(context, start, &state);
+  RoundsOutcome rounds;
+  bool nothing_matched = false;
+  try {
+    rounds = run_rounds(context, start, &state);
+  } catch (const NothingMatched& e) {
+    // Reported, not refused: the CAD at its nominal pose, every parameter held, unreliable.
+    progress(e.what());
+    nothing_matched = true;
+    state.parameters = start;
+    state.cut_values = cut ? cut->cad_values : std::vector<double>{};
+    rounds.cad_prediction = simulate(cad, start, photos, options, {});
+    setup.held = all_facets_held(cad.facets.size());
+  }
 
   // Which parameters the photos determine; the rest go back to the prior and stay there.
-  HeldParameters held = hold_undetermined(context, rounds.matches.matched, prior, &state);
+  HeldParameters held;
+  if (!nothing_matched) held = hold_undetermined(context, rounds.matches.matched, prior, &state);
 
   // The final state: re-simulated, matched with the last gate, reported.
   RoundMatches final_round =
       match_beams(simulate(cad, state.parameters, photos, options, state.flux_sigmas), photos,
                   options.gate_schedule_px.back(), false, state.flux_weight, state.flux_scales);
-  if (!cut)
+  if (!cut && !nothing_matched)
     hold_unconfirmed_normals(context, rounds.matches.matched, prior, &state, &held.covariance,
                              &final_round);
+  if (nothing_matched) final_round.matched.clear();
   assemble_result(context, state, rounds.cad_prediction, final_round, held, &result);
+  if (final_round.matched.empty()) hold_every_parameter(&result);
+  judge_fit(context, state, final_round, &result);
   result.time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   char line[160];
-  std::snprintf(line, sizeof line, "done: %d traces matched, rms %.3f px (CAD %.3f px), %.2f s",
-                result.matched, result.rms_px, result.rms_cad_px, result.time_s);
+  std::snprintf(line, sizeof line, "done: %d traces matched, rms %.3f px (CAD %.3f px), %.2f s, %s",
+                result.matched, result.rms_px, result.rms_cad_px, result.time_s,
+                result.status.c_str());
   progress(line);
   return {std::move(result), std::move(state.parameters)};
 }

@@ -20,6 +20,7 @@
 #include "forward/scene.h"
 #include "forward/stone.h"
 #include "inverse/correspondence.h"
+#include "inverse/fit_checks.h"
 #include "rig/rig.h"
 
 namespace facetlab::inverse {
@@ -135,6 +136,9 @@ struct ReconstructOptions {
   // Parameters whose posterior sigma exceeds this fraction of the prior sigma are "not
   // determined by the photos" and held at their prior value in the final pass.
   double determined_ratio = 0.5;
+  // When the final residuals fail the chi-square check against the detections' sigmas, the
+  // sigmas of the parameters the fit moved are multiplied by sqrt(chi2 / dof).
+  bool inflate_sigmas = true;
   int max_solver_iterations = 50;
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
@@ -175,6 +179,9 @@ struct TraceResidual {
   Eigen::Vector2d predicted_px = Eigen::Vector2d::Zero();
   std::string path;  // facet names joined by ' '
   std::string events;
+  // Image angles (deg, from +u toward +v) of the edge protrusions: the detection's, and the
+  // prediction's (none predicted yet).
+  std::vector<double> protrusions_detected_deg, protrusions_predicted_deg;
 };
 
 struct PhotoTraces {
@@ -204,10 +211,17 @@ struct ReconstructResult {
   int solver_iterations = 0;
   double time_s = 0.0;
   std::vector<std::string> log;  // one line per round, for progress and the report
+  // "ok" or "unreliable" (docs/reconstruction.md, "Status"), with the reasons as sentences.
+  std::string status = "ok";
+  std::vector<std::string> status_reasons;
+  ChiSquareCheck chi_square;
+  std::vector<GroupConsistency> facet_consistency;  // free facets only; empty: not checked
+  std::vector<GroupConsistency> photo_consistency;  // with two photos or more
+  bool ok() const { return status == "ok"; }
 };
 
-// Throws InputError when the inputs cannot be fitted (no photo, no trace predicted or
-// detected, nothing matched).
+// Throws InputError when the inputs cannot be fitted (no photo, no trace detected). A fit
+// that matches nothing returns the CAD at its nominal pose with status "unreliable".
 ReconstructResult reconstruct(const forward::Stone& cad,
                               const std::vector<PhotoObservation>& photos,
                               const ReconstructOptions& options);

@@ -10,6 +10,7 @@
 #include "inverse/facet_search.h"
 #include "inverse/fit_results.h"
 #include "inverse/gauge.h"
+#include "util/math.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -60,6 +61,8 @@ void assemble_result(const PassContext& context, const FitState& state,
     r.predicted_px = m.beam.pixel;
     r.path = path_names(cad, m.beam.path);
     r.events = m.beam.events;
+    for (double angle_rad : photos[m.photo].detected[m.detected].protrusion_angles_rad)
+      r.protrusions_detected_deg.push_back(angle_rad * kDegPerRad);
     result->residuals.push_back(r);
   }
   result->matched = static_cast<int>(final_round.matched.size());

@@ -78,6 +78,7 @@ facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   trace_detector_test.cc)
 facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   beam_path_test.cc
+  chi_square_test.cc
   correspondence_test.cc
   cut_model_test.cc
   displacement_model_test.cc
@@ -85,6 +86,7 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   facet_search_test.cc
   facet_tiers_test.cc
   fit_json_test.cc
+  fit_status_test.cc
   flux_agreement_test.cc
   gated_assignment_test.cc
   held_parameters_test.cc

@@ -41,10 +41,11 @@ struct BatchArguments {
 };
 
 struct SampleOutcome {
-  bool ok = false;
+  bool ok = false;  // fitted and its files written (its status may still be unreliable)
+  std::string status = "failed";  // "ok", "unreliable" or "failed"
   double rms_px = NAN;
   std::vector<inverse::FittedParameter> parameters;
-  std::string error;  // one line, empty for an ok sample
+  std::string error;  // one line, empty for an ok sample: why it failed or is unreliable
   double time_s = 0.0;
 };
 
@@ -138,6 +139,9 @@ SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) 
     write_file_atomically((sample_dir / "fitted.json").string(), output.fitted_json);
     write_file_atomically((sample_dir / "report.html").string(), output.report_html);
     outcome.ok = true;
+    outcome.status = output.result.status;
+    for (const std::string& reason : output.result.status_reasons)
+      outcome.error += (outcome.error.empty() ? "" : " ") + one_line(reason);
     outcome.rms_px = output.result.rms_px;
     outcome.parameters = output.result.parameters;
   } catch (const std::exception& e) {
@@ -153,13 +157,14 @@ SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) 
   return outcome;
 }
 
-// "[3/20] sample_7: ok, rms 0.26 px, 1.1 s" or "[4/20] sample_8: failed, 0.0 s: reason".
+// "[3/20] sample_7: ok, rms 0.26 px, 1.1 s", "[5/20] sample_9: unreliable, rms 1.90 px,
+// 1.2 s: reasons" or "[4/20] sample_8: failed, 0.0 s: reason".
 std::string progress_line(std::size_t finished, std::size_t total, const std::string& id,
                           const SampleOutcome& outcome) {
   char numbers[96];
   if (outcome.ok)
-    std::snprintf(numbers, sizeof numbers, "ok, rms %.2f px, %.1f s", outcome.rms_px,
-                  outcome.time_s);
+    std::snprintf(numbers, sizeof numbers, "%s, rms %.2f px, %.1f s%s", outcome.status.c_str(),
+                  outcome.rms_px, outcome.time_s, outcome.error.empty() ? "" : ": ");
   else
     std::snprintf(numbers, sizeof numbers, "failed, %.1f s: ", outcome.time_s);
   return "[" + std::to_string(finished) + "/" + std::to_string(total) + "] " + id + ": " + numbers +
@@ -223,7 +228,7 @@ std::string summary_csv(const std::vector<ManifestSample>& samples,
     const SampleOutcome& outcome = outcomes[i];
     std::map<std::string, double> value_of;
     for (const inverse::FittedParameter& p : outcome.parameters) value_of[p.name] = p.value;
-    out += csv_field(samples[i].id) + (outcome.ok ? ",ok," : ",failed,");
+    out += csv_field(samples[i].id) + "," + outcome.status + ",";
     out += outcome.ok ? number_text(outcome.rms_px) : "";
     for (const std::string& name : columns) {
       const auto it = value_of.find(name);
@@ -245,18 +250,24 @@ void run_batch(const BatchArguments& a) {
   const std::vector<SampleOutcome> outcomes = run_samples(a, samples, jobs);
   const std::string summary_path = (fs::path(a.out) / "summary.csv").string();
   write_file_atomically(summary_path, summary_csv(samples, outcomes));
-  const auto failed =
-      std::count_if(outcomes.begin(), outcomes.end(), [](const SampleOutcome& o) { return !o.ok; });
-  char totals[96];
-  std::snprintf(totals, sizeof totals, "%zu ok, %zu failed, %.1f s",
-                samples.size() - static_cast<std::size_t>(failed), static_cast<std::size_t>(failed),
-                seconds_since(start));
+  auto counted = [&outcomes](const char* status) {
+    return static_cast<std::size_t>(
+        std::count_if(outcomes.begin(), outcomes.end(),
+                      [status](const SampleOutcome& o) { return o.status == status; }));
+  };
+  const std::size_t ok = counted("ok"), unreliable = counted("unreliable"),
+                    failed = counted("failed");
+  char totals[128];
+  std::snprintf(totals, sizeof totals, "%zu ok, %zu unreliable, %zu failed, %.1f s", ok, unreliable,
+                failed, seconds_since(start));
   std::cerr << "wrote " << summary_path << ": " << totals << "\n";
-  // The CLI turns any other exception into exit code 1 (tools/cli.cc).
-  if (failed > 0)
-    throw std::runtime_error("batch: " + std::to_string(failed) + " of " +
-                             std::to_string(samples.size()) + " samples failed (see " +
-                             summary_path + ")");
+  // The CLI turns any other exception into exit code 1 (tools/cli.cc), as reconstruct does
+  // for a fit that is not ok.
+  if (ok < samples.size())
+    throw std::runtime_error("batch: " + std::to_string(samples.size() - ok) + " of " +
+                             std::to_string(samples.size()) + " samples not ok (" +
+                             std::to_string(unreliable) + " unreliable, " + std::to_string(failed) +
+                             " failed; see " + summary_path + ")");
 }
 
 }  // namespace

@@ -21,13 +21,17 @@ struct CompareArguments {
   int photo = 1;
 };
 
-// The pose of photo `photo` (1-based) from a fitted stone's fit.poses; identity for a stone
-// without a fit section.
+bool has_fit_section(const std::string& path) {
+  if (path.size() >= 4 && path.compare(path.size() - 4, 4, ".asc") == 0) return false;
+  const nlohmann::json document = parse_json_text(read_text_file(path), path);
+  return document.is_object() && document.contains("fit");
+}
+
+// The pose of photo `photo` (1-based) from a fitted stone's fit.poses.
 forward::StonePose fitted_pose(const std::string& path, int photo) {
   const nlohmann::json document = parse_json_text(read_text_file(path), path);
   const JsonPlace root(path, document);
   forward::StonePose pose;
-  if (!root.has("fit")) return pose;
   const JsonPlace poses = root["fit"]["poses"];
   if (photo < 1 || static_cast<std::size_t>(photo) > poses.size())
     poses.fail("has no pose for photo " + std::to_string(photo));
@@ -41,15 +45,42 @@ forward::StonePose fitted_pose(const std::string& path, int photo) {
   return pose;
 }
 
+// A stone and the frame it is compared in: the rig frame when a pose places it there (a
+// fitted stone's fit.poses, or a rig's stone_pose), else its own stone frame.
+struct PlacedStone {
+  forward::StonePose pose;  // identity in its own frame
+  bool in_rig = false;
+  std::string how;  // for the message
+};
+
+PlacedStone placed(const std::string& path, const std::string& rig, int photo) {
+  PlacedStone s;
+  if (!rig.empty()) {
+    s.pose = rig::read_rig_file(rig).stone_pose;
+    s.in_rig = true;
+    s.how = "in the rig frame (placed by " + rig + "'s stone_pose)";
+  } else if (has_fit_section(path)) {
+    s.pose = fitted_pose(path, photo);
+    s.in_rig = true;
+    s.how = "in the rig frame (a fitted stone, placed by its fit.poses)";
+  } else {
+    s.how = "in its own stone frame (no fit section and no rig to place it)";
+  }
+  return s;
+}
+
 void run_compare(const CompareArguments& a) {
   const forward::Stone fitted = forward::read_stone_file(a.fitted);
   const forward::Stone reference = forward::read_stone_file(a.reference);
-  const forward::StonePose fit_pose = fitted_pose(a.fitted, a.photo);
-  const forward::StonePose reference_pose = a.reference_rig.empty()
-                                                ? forward::StonePose{}
-                                                : rig::read_rig_file(a.reference_rig).stone_pose;
-  const inverse::StoneDifference d =
-      inverse::compare_in_rig(fitted, fit_pose, reference, reference_pose);
+  const PlacedStone fit = placed(a.fitted, "", a.photo);
+  const PlacedStone ref = placed(a.reference, a.reference_rig, a.photo);
+  // A stone in the rig frame against one in its own frame differs by the whole seat pose,
+  // not by what either stone is: refused.
+  if (fit.in_rig != ref.in_rig)
+    throw InputError("compare: " + a.fitted + " is " + fit.how + " but " + a.reference + " is " +
+                     ref.how + ": give --reference-rig with the rig (or truth pose) that " +
+                     "placed the reference, or compare two stones in the same frame");
+  const inverse::StoneDifference d = inverse::compare_in_rig(fitted, fit.pose, reference, ref.pose);
   std::printf("%-14s %12s %14s\n", "facet", "normal (deg)", "distance (um)");
   for (const inverse::FacetDifference& f : d.facets)
     std::printf("%-14s %12.4f %14.2f\n", f.name.c_str(), f.normal_deg, 1000.0 * f.distance_mm);
@@ -72,7 +103,9 @@ void add_compare_command(CLI::App& app) {
   command->add_option("reference", a->reference, "Reference stone, e.g. the truth of a render")
       ->required();
   command->add_option("--reference-rig", a->reference_rig,
-                      "Rig whose stone_pose placed the reference (default: identity)");
+                      "Rig whose stone_pose placed the reference (default: a fitted "
+                      "reference's own fit.poses; a plain stone stays in its own frame, and "
+                      "is then refused against a fitted stone)");
   command->add_option("--photo", a->photo, "Which photo's fitted pose to use (1-based)")
       ->capture_default_str();
   command->callback([a] { run_compare(*a); });

@@ -110,15 +110,26 @@ std::string held_normals_line(const ReconstructResult& result) {
       held);
 }
 
+// "status: ok", or "status: unreliable" and one indented line per reason.
+std::string status_lines(const ReconstructResult& result) {
+  std::string out = "status: " + result.status + "\n";
+  for (const std::string& reason : result.status_reasons) out += "  " + reason + "\n";
+  return out;
+}
+
 }  // namespace
 
 std::string format_fit_summary(const ReconstructResult& result) {
   int determined = 0;
   for (const FittedParameter& parameter : result.parameters) determined += parameter.determined;
-  std::string out = "rms " + fixed(result.rms_cad_px, 3) + " px (CAD) -> " +
-                    fixed(result.rms_px, 3) + " px (fitted), " + std::to_string(result.matched) +
-                    " traces matched, unmatched " + std::to_string(result.unmatched_predicted) +
-                    " predicted and " + std::to_string(result.unmatched_detected) + " detected\n";
+  std::string out = status_lines(result);
+  // A fit that matched nothing has no residuals to show: no rms, not a zero one.
+  out += result.matched > 0 ? "rms " + fixed(result.rms_cad_px, 3) + " px (CAD) -> " +
+                                  fixed(result.rms_px, 3) + " px (fitted), "
+                            : std::string("no rms (nothing matched), ");
+  out += std::to_string(result.matched) + " traces matched, unmatched " +
+         std::to_string(result.unmatched_predicted) + " predicted and " +
+         std::to_string(result.unmatched_detected) + " detected\n";
   out += std::to_string(result.rounds) + " rounds, " + std::to_string(result.solver_iterations) +
          " solver iterations, " + fixed(result.time_s, 2) + " s; " + std::to_string(determined) +
          " of " + std::to_string(result.parameters.size()) + " parameters determined\n";

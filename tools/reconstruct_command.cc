@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,10 @@ void run_reconstruct(ReconstructArguments& a) {
   if (!a.report.empty()) write_file_atomically(a.report, output.report_html);
   std::cout << output.summary;
   std::cerr << "wrote " << a.out << (a.report.empty() ? "" : " and " + a.report) << "\n";
+  // Written in full, and exit 1 (tools/cli.cc): a script must not take it for a measurement.
+  if (!output.result.ok())
+    throw std::runtime_error("reconstruct: the fit is " + output.result.status + ": " +
+                             output.result.status_reasons.front() + " (" + a.out + ")");
 }
 
 }  // namespace

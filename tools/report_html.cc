@@ -33,8 +33,18 @@ std::string summary_html(const ReconstructResult& result) {
                    beyond_3_sigma(d.distance_mm, d.distance_sigma_mm);
   }
   std::string out = "<section id=\"summary\">\n<h2>Summary</h2>\n<table class=\"summary\">\n";
-  out += summary_row("RMS residual", fixed(result.rms_cad_px, 3) + " px (CAD) \u2192 " +
-                                         fixed(result.rms_px, 3) + " px (fitted)");
+  out += summary_row("RMS residual", result.matched > 0
+                                         ? fixed(result.rms_cad_px, 3) + " px (CAD) \u2192 " +
+                                               fixed(result.rms_px, 3) + " px (fitted)"
+                                         : std::string("none: nothing matched"));
+  const ChiSquareCheck& check = result.chi_square;
+  if (check.dof > 0)
+    out +=
+        summary_row("\u03c7\u00b2 / dof",
+                    fixed(check.chi2 / check.dof, 2) + " (" + std::to_string(check.dof) + " dof; " +
+                        (check.passed ? std::string("passed")
+                                      : "sigmas inflated \u00d7" + fixed(check.sigma_scale, 2)) +
+                        ")");
   out += summary_row("matched traces", std::to_string(result.matched) + " in " +
                                            std::to_string(result.photos.size()) + " photo(s)");
   out += summary_row("unmatched", std::to_string(result.unmatched_predicted) + " predicted, " +
@@ -49,6 +59,20 @@ std::string summary_html(const ReconstructResult& result) {
   out += summary_row("facets beyond 3\u03c3", std::to_string(significant) + " of " +
                                                   std::to_string(result.deviations.size()));
   return out + "</table>\n</section>\n";
+}
+
+// The fit's status first: a fit that is not to be trusted says so, and why, in red.
+std::string status_html(const ReconstructResult& result) {
+  const char* kind = result.ok() ? "status-ok" : "status-unreliable";
+  std::string out = std::string("<section id=\"status\" class=\"") + kind +
+                    "\">\n<h2>Status: " + escaped(result.status) + "</h2>\n";
+  if (result.ok())
+    return out + "<p>The residuals agree with the detections' noise and every check passed.</p>\n" +
+           "</section>\n";
+  out += "<p>Do not use this fit as a measurement:</p>\n<ul id=\"status-reasons\">\n";
+  for (const std::string& reason : result.status_reasons)
+    out += "<li>" + escaped(reason) + "</li>\n";
+  return out + "</ul>\n</section>\n";
 }
 
 std::string photos_html(const ReconstructResult& result) {
@@ -167,6 +191,9 @@ svg text { font-family: sans-serif; font-size: 12px; fill: #333; }
 .key-cad { color: #888; }
 .key-fitted { color: #d62728; font-weight: bold; }
 ol#log { font-family: monospace; }
+#status.status-ok h2 { color: #1a7f37; }
+#status.status-unreliable { border: 2px solid #c00; padding: 0 1em; color: #c00; }
+#status.status-unreliable h2 { color: #c00; border-bottom-color: #c00; }
 )";
 
 }  // namespace
@@ -191,6 +218,7 @@ std::string reconstruct_report_html(const ReconstructResult& result,
   out +=
       "<title>" + escaped(title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
   out += "<h1>" + escaped(title) + "</h1>\n";
+  out += status_html(result);
   out += summary_html(result);
   out += photos_html(result);
   out += residuals_html(result);

@@ -71,8 +71,23 @@ ReconstructResult hand_made_result() {
       Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   turned.rig_from_stone_translation_mm = Eigen::Vector3d(0.01, -0.02, 0.003);
   result.fitted_pose = {forward::StonePose{}, turned};
-  result.residuals = {{0, {1000.25, 512.125}, {1000.5, 511.875}, "table pavilion_3 crown_5", "TRT"},
-                      {1, {12.0, 1999.0}, {12.1, 1998.9}, "crown_1", "R"}};
+  result.residuals = {{0,
+                       {1000.25, 512.125},
+                       {1000.5, 511.875},
+                       "table pavilion_3 crown_5",
+                       "TRT",
+                       {31.5, 212.0},
+                       {}},
+                      {1, {12.0, 1999.0}, {12.1, 1998.9}, "crown_1", "R", {}, {}}};
+  result.status = "unreliable";
+  result.status_reasons = {"The residuals are 3.10 times the detections' noise."};
+  result.chi_square.chi2 = 480.5;
+  result.chi_square.residuals = 60;
+  result.chi_square.free_parameters = 10;
+  result.chi_square.dof = 50;
+  result.chi_square.p_value = 1e-70;
+  result.chi_square.passed = false;
+  result.chi_square.sigma_scale = std::sqrt(480.5 / 50);
   PhotoTraces photo;
   photo.image_width_px = 2000;
   photo.image_height_px = 1500;
@@ -228,6 +243,17 @@ TEST(FitJson, NumbersReadBackBitForBit) {
   EXPECT_EQ(residuals[0].at("predicted_px")[0].get<double>(), 1000.5);
   EXPECT_EQ(residuals[0].at("path"), "table pavilion_3 crown_5");
   EXPECT_EQ(residuals[0].at("events"), "TRT");
+  EXPECT_EQ(residuals[0].at("protrusions_detected_deg"), json::array({31.5, 212.0}));
+  EXPECT_EQ(residuals[0].at("protrusions_predicted_deg"), json::array());
+  EXPECT_EQ(residuals[1].at("protrusions_detected_deg"), json::array());
+
+  EXPECT_EQ(fit.at("status"), "unreliable");
+  EXPECT_EQ(fit.at("status_reasons"), json::array({result.status_reasons[0]}));
+  const json& chi = fit.at("chi_square");
+  EXPECT_EQ(chi.at("dof").get<int>(), 50);
+  EXPECT_FALSE(chi.at("passed").get<bool>());
+  EXPECT_TRUE(same_bits(chi.at("sigma_scale").get<double>(), std::sqrt(480.5 / 50)));
+  EXPECT_TRUE(fit.at("consistency").at("facets").is_array());
   EXPECT_TRUE(same_bits(residuals[1].at("predicted_px")[0].get<double>(), 12.1));
 
   const json& photos = fit.at("photos");

@@ -284,14 +284,12 @@ TEST(Reconstruct, RefusesInputsThatCannotBeFitted) {
   empty.name = "empty.png";
   empty.rig = rig;
   EXPECT_THROW(reconstruct(cad, {empty}, {}), InputError);
-  // Detections nowhere near any predicted trace: nothing matches.
-  PhotoObservation far = empty;
+  // (Detections nowhere near any predicted trace are fitted and reported unreliable:
+  // fit_status_test.cc.)
   DetectedTrace d;
   d.pixel = Eigen::Vector2d(5, 5);
   d.sigma_px = 0.1;
   d.flux = 1;
-  far.detected.push_back(d);
-  EXPECT_THROW(reconstruct(cad, {far}, {}), InputError);
   // A distance accuracy that is not one.
   PhotoObservation one = empty;
   one.detected.push_back(d);

@@ -284,7 +284,29 @@ TEST_F(BatchReleaseOnly, FailedSamplesGetARowAndExitCodeOne) {
   EXPECT_FALSE(fs::exists(path("out/bad/fitted.json")));
   EXPECT_FALSE(fs::exists(path("out/lost, one")));
   EXPECT_TRUE(fs::exists(path("out/good/fitted.json")));
-  EXPECT_NE(run.out.find("2 of 3 samples failed"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("2 of 3 samples not ok (0 unreliable, 2 failed"), std::string::npos)
+      << run.out;
+}
+
+// A sample whose fit matches nothing is fitted, not failed: its row says "unreliable" with
+// the reason in the error column, its fitted file and report are written, and the batch
+// exits 1 as reconstruct does.
+TEST_F(Batch, UnreliableSampleGetsItsRowAndFilesAndExitCodeOne) {
+  write("in/photos/far.json", R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,
+                                               "saturated": false}]})");
+  write("in/M.csv", "id,photo\nfar,photos/far.json\n");
+  const CliRun run = batch("in/M.csv", "out");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  const Summary summary = read_summary(path("out/summary.csv"));
+  ASSERT_EQ(summary.rows.size(), 1u);
+  const std::vector<std::string>& far = summary.rows[0];
+  ASSERT_EQ(far.size(), summary.header.size());
+  EXPECT_EQ(far[1], "unreliable");
+  EXPECT_EQ(far[2], "");  // no rms: nothing matched
+  EXPECT_NE(far.back().find("No predicted trace matched"), std::string::npos) << far.back();
+  EXPECT_TRUE(fs::exists(path("out/far/fitted.json")));
+  EXPECT_TRUE(fs::exists(path("out/far/report.html")));
+  EXPECT_NE(run.out.find("0 ok, 1 unreliable, 0 failed"), std::string::npos) << run.out;
 }
 
 // Bad input is found before any sample runs: exit 2, one line naming the file and the

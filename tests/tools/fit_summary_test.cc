@@ -17,7 +17,8 @@ using testing::two_photo_result;
 
 TEST(FitSummary, SaysRmsMatchedAndTheLargestDeviations) {
   const std::string summary = format_fit_summary(two_photo_result());
-  EXPECT_EQ(count_of(summary, "\n"), 4u);
+  EXPECT_EQ(count_of(summary, "\n"), 5u);
+  EXPECT_EQ(summary.rfind("status: ok\nrms ", 0), 0u) << summary;
   EXPECT_EQ(summary.back(), '\n');
   EXPECT_NE(summary.find("rms 2.500 px (CAD) -> 0.123 px (fitted), 3 traces matched, unmatched 2 "
                          "predicted and 1 detected\n"),
@@ -45,7 +46,7 @@ TEST(FitSummary, ListsTheCutValuesOfTheCutModel) {
   FittedParameter table{"cut.table_pct", 50.0, 0.625, 0.625, false};
   result.parameters.insert(result.parameters.begin(), {crown, table});
   const std::string summary = format_fit_summary(result);
-  EXPECT_EQ(count_of(summary, "\n"), 5u);
+  EXPECT_EQ(count_of(summary, "\n"), 6u);
   EXPECT_NE(summary.find("\ncut: crown_angle_deg 40.30031 +- 0.00091, table_pct 50.0000 +- 0.6250 "
                          "(held)\nlargest normal"),
             std::string::npos)
@@ -59,7 +60,7 @@ TEST(FitSummary, ListsTheFittedLaserTiltsOfEveryPhoto) {
   result.parameters.push_back({"photo_2.laser_tilt_x_deg", 0.0, 0.9, 1.0, false});
   result.parameters.push_back({"photo_2.laser_tilt_y_deg", 0.0, 0.9, 1.0, false});
   const std::string summary = format_fit_summary(result);
-  EXPECT_EQ(count_of(summary, "\n"), 5u);
+  EXPECT_EQ(count_of(summary, "\n"), 6u);
   EXPECT_NE(summary.find("\nlaser tilt (deg): photo_1 x 0.2558 +- 0.0143, y -0.1756 +- 0.0131, "
                          "photo_2 x 0.0000 +- 0.9000 (held), y 0.0000 +- 0.9000 (held)\n"),
             std::string::npos)
@@ -105,6 +106,7 @@ TEST(FitSummary, EmptyAndNonFiniteResultsStayReadable) {
   EXPECT_NE(format_fit_summary(ReconstructResult{}).find("no facet deviations\n"),
             std::string::npos);
   ReconstructResult result;
+  result.matched = 3;
   result.rms_px = std::numeric_limits<double>::quiet_NaN();
   result.deviations = {{"bad\nname", std::nan(""), 0.1, 0.2, 0.1, 4}};
   const std::string summary = format_fit_summary(result);
@@ -115,7 +117,24 @@ TEST(FitSummary, EmptyAndNonFiniteResultsStayReadable) {
   EXPECT_NE(summary.find("largest distance deviation: bad?name 0.2000 +- 0.1000 mm\n"),
             std::string::npos)
       << summary;
-  EXPECT_EQ(count_of(summary, "\n"), 3u);
+  EXPECT_EQ(count_of(summary, "\n"), 4u);
+}
+
+// An unreliable fit says so first, one indented line per reason; with nothing matched there
+// is no rms to print, not a zero one that reads as a perfect fit.
+TEST(FitSummary, UnreliableFitGivesItsReasonsAndNoRmsWhenNothingMatched) {
+  ReconstructResult result = two_photo_result();
+  result.matched = 0;
+  result.rms_px = result.rms_cad_px = 0.0;
+  result.status = "unreliable";
+  result.status_reasons = {"No predicted trace matched.", "Second reason."};
+  const std::string summary = format_fit_summary(result);
+  EXPECT_EQ(summary.rfind("status: unreliable\n  No predicted trace matched.\n  Second reason.\n"
+                          "no rms (nothing matched), 0 traces matched",
+                          0),
+            0u)
+      << summary;
+  EXPECT_EQ(summary.find("0.000 px"), std::string::npos) << summary;
 }
 
 }  // namespace

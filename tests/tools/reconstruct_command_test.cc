@@ -13,6 +13,7 @@
 #include "tests/tools/run_cli.h"
 #include "util/atomic_file.h"
 #include "util/json_access.h"
+#include "util/math.h"
 
 namespace facetlab {
 namespace {
@@ -53,6 +54,15 @@ TEST(ReconstructCli, ChatonFromTheRenderedDemoPhoto) {
   const nlohmann::json fitted = parse_json_text(text, "fitted.json");
   EXPECT_LT(fitted.at("fit").at("rms_px").get<double>(), 0.6);
   EXPECT_GT(fitted.at("fit").at("matched").get<int>(), 100);
+  EXPECT_EQ(fitted.at("fit").at("status"), "ok") << fitted.at("fit").at("status_reasons").dump();
+  EXPECT_NE(run.out.find("status: ok"), std::string::npos) << run.out;
+  // Every matched trace's residual carries the detection's protrusion angles.
+  int with_protrusions = 0;
+  for (const nlohmann::json& r : fitted.at("fit").at("residuals")) {
+    ASSERT_TRUE(r.at("protrusions_predicted_deg").is_array());
+    with_protrusions += !r.at("protrusions_detected_deg").empty();
+  }
+  EXPECT_GT(with_protrusions, 0);
   const forward::Stone stone = forward::read_stone_file(dir + "/fitted.json");
   const forward::Stone truth = forward::read_stone_file(kDemo + "chaton_8mm_truth.json");
   const forward::StonePose truth_pose =
@@ -132,12 +142,6 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   refused("--flux-sigma-decades -0.1", "--flux-sigma-decades");
   refused("--flux-distance-sigma-mm nan", "--flux-distance-sigma-mm: must be a finite number >= 0");
   refused("--prior-laser-deg -0.5", "--prior-laser-deg: must be a finite number >= 0");
-  // Detections that match nothing: a detections JSON with one far-off trace.
-  write_file_atomically(dir + "/far.json",
-                        R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"
-                        R"( "saturated": false}]})");
-  run = test::facetlab("reconstruct --photo " + dir + "/far.json --rig " + kRig + stone);
-  EXPECT_EQ(run.exit_code, 2) << run.out;
   // A detections JSON with a broken trace names the place.
   write_file_atomically(dir + "/broken.json", R"({"traces": [{"pixel": [3], "sigma_px": 0.1}]})");
   run = test::facetlab("reconstruct --photo " + dir + "/broken.json --rig " + kRig + stone);
@@ -158,6 +162,120 @@ TEST(ReconstructCli, BadInputGetsOneLineAndExitTwoAndWritesNothing) {
   EXPECT_EQ(run.exit_code, 2) << run.out;
   EXPECT_NE(run.out.find("has no cut parameters"), std::string::npos) << run.out;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// Detections that match nothing (one far-off trace): not bad input but a fit that is not to
+// be trusted. The complete fitted file and report are written, the status says why, and
+// the exit code is 1; no zero rms is printed as if the fit were fine. compare refuses to
+// set the fitted stone (rig frame) against a plain CAD (its own frame).
+TEST(ReconstructCli, NothingMatchedWritesAnUnreliableFitAndExitsOne) {
+  const std::string dir = temp_dir("reconstruct_far");
+  write_file_atomically(dir + "/far.json",
+                        R"({"traces": [{"pixel": [3, 3], "sigma_px": 0.1, "flux": 10,)"
+                        R"( "saturated": false, "protrusions": [{"angle_deg": 30}]}]})");
+  const test::CliRun run = test::facetlab("reconstruct --photo " + dir + "/far.json --rig " + kRig +
+                                          " --stone " + kDemo + "chaton_8mm_cad.json --out " + dir +
+                                          "/fitted.json --report " + dir + "/report.html");
+  EXPECT_EQ(run.exit_code, 1) << run.out;
+  EXPECT_NE(run.out.find("status: unreliable"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("No predicted trace matched"), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("0.000 px (fitted)"), std::string::npos) << run.out;
+  const nlohmann::json fitted =
+      parse_json_text(read_text_file(dir + "/fitted.json"), "fitted.json");
+  EXPECT_EQ(fitted.at("fit").at("status"), "unreliable");
+  EXPECT_FALSE(fitted.at("fit").at("status_reasons").empty());
+  EXPECT_EQ(fitted.at("fit").at("matched"), 0);
+  EXPECT_TRUE(fitted.at("fit").at("residuals").empty());
+  EXPECT_EQ(forward::read_stone_file(dir + "/fitted.json").facets.size(), 17u);
+  const std::string html = read_text_file(dir + "/report.html");
+  EXPECT_NE(html.find("status-unreliable"), std::string::npos);
+  EXPECT_LT(html.find("id=\"status\""), html.find("id=\"summary\""));  // at the top
+
+  const test::CliRun mixed =
+      test::facetlab("compare " + dir + "/fitted.json " + kDemo + "chaton_8mm_cad.json");
+  EXPECT_EQ(mixed.exit_code, 2) << mixed.out;
+  EXPECT_NE(mixed.out.find("--reference-rig"), std::string::npos) << mixed.out;
+  EXPECT_NE(mixed.out.find("own stone frame"), std::string::npos) << mixed.out;
+  // Two plain stones are in the same (stone) frame; placed by a rig, the reference joins
+  // the fitted stone's rig frame.
+  EXPECT_EQ(
+      test::facetlab("compare " + kDemo + "chaton_8mm_truth.json " + kDemo + "chaton_8mm_cad.json")
+          .exit_code,
+      0);
+  EXPECT_EQ(test::facetlab("compare " + dir + "/fitted.json " + kDemo + "chaton_8mm_cad.json " +
+                           "--reference-rig " + kRig)
+                .exit_code,
+            0);
+}
+
+// The CAD as a GemCad design (gear 360, location 0: index = azimuth + 90 deg; angles from
+// the table plane, crown up, pavilion down; distances relative, docs/formats.md "GemCad").
+std::string gemcad_of(const forward::Stone& stone) {
+  std::string out = "GemCad 5.0\ng 360 0\ny 1 n\nI 1.54\nH converted\n";
+  for (const forward::Facet& f : stone.facets) {
+    const Eigen::Vector3d n = f.normal_in_stone.normalized();
+    const double inclination_deg = std::acos(std::abs(n.z())) * 180.0 / kPi;
+    const double angle_deg = n.z() >= 0 ? inclination_deg : -inclination_deg;
+    double index = std::atan2(n.y(), n.x()) * 180.0 / kPi + 90.0;
+    if (index < 0) index += 360.0;
+    char line[160];
+    std::snprintf(line, sizeof line, "a %.10f %.10f %.10f n %s\n", angle_deg, f.distance_mm,
+                  std::abs(inclination_deg) < 1e-9 ? 0.0 : index, f.name.c_str());
+    out += line;
+  }
+  return out;
+}
+
+// The mistakes a user makes, on the demo photo's detections: the wrong rig (the spherical
+// screen's), the wrong CAD (a round brilliant), and the right CAD as a GemCad design, which
+// has no size of its own (read at a 10 mm girdle instead of 8 mm). Each fit is unreliable,
+// says why, writes its file and exits 1. Release only: minutes under the sanitizers, where
+// NothingMatchedWritesAnUnreliableFitAndExitsOne runs the same code paths.
+TEST(ReconstructCliReleaseOnly, WrongRigCadOrSizeIsUnreliableAndExitsOne) {
+  const std::string dir = temp_dir("reconstruct_wrong");
+  const std::string detections = dir + "/detections.json";
+  ASSERT_EQ(test::facetlab("detect --photo " + kDemo + "chaton_photo.png --rig " + kRig +
+                           " --out " + detections)
+                .exit_code,
+            0);
+  ASSERT_EQ(test::facetlab("stone make round_brilliant --set girdle_diameter_mm=8 --out " + dir +
+                           "/brilliant.json")
+                .exit_code,
+            0);
+  const forward::Stone cad = forward::read_stone_file(kDemo + "chaton_8mm_cad.json");
+  write_file_atomically(dir + "/chaton.asc", gemcad_of(cad));
+  // The design itself is the CAD's: read at 8 mm it is the same stone.
+  const forward::Stone at_8mm = forward::read_stone_file(dir + "/chaton.asc", {8.0});
+  ASSERT_EQ(at_8mm.facets.size(), cad.facets.size());
+  for (std::size_t f = 0; f < cad.facets.size(); ++f) {
+    EXPECT_LT((at_8mm.facets[f].normal_in_stone - cad.facets[f].normal_in_stone).norm(), 1e-9);
+    EXPECT_NEAR(at_8mm.facets[f].distance_mm, cad.facets[f].distance_mm, 1e-6);
+  }
+  struct Case {
+    std::string name, rig, stone;
+  };
+  const std::vector<Case> cases = {
+      {"wrong rig", kSource + "/testdata/rigs/lab_sphere.json", kDemo + "chaton_8mm_cad.json"},
+      {"wrong CAD", kRig, dir + "/brilliant.json"},
+      {"GemCad of the wrong size", kRig, dir + "/chaton.asc"}};
+  for (const Case& c : cases) {
+    const std::string out = dir + "/fitted.json";
+    std::filesystem::remove(out);
+    const test::CliRun run =
+        test::facetlab("reconstruct --quiet --photo " + detections + " --rig " + c.rig +
+                       " --stone " + c.stone + " --out " + out);
+    EXPECT_EQ(run.exit_code, 1) << c.name << "\n" << run.out;
+    EXPECT_NE(run.out.find("status: unreliable"), std::string::npos) << c.name << "\n" << run.out;
+    EXPECT_EQ(run.out.find("0.000 px (fitted)"), std::string::npos) << c.name << "\n" << run.out;
+    ASSERT_TRUE(std::filesystem::exists(out)) << c.name;
+    const nlohmann::json fit = parse_json_text(read_text_file(out), out).at("fit");
+    EXPECT_EQ(fit.at("status"), "unreliable") << c.name;
+    const std::string reasons = fit.at("status_reasons").dump();
+    // Each names what is wrong: nothing or too little matched, or residuals far above noise.
+    EXPECT_TRUE(reasons.find("matched") != std::string::npos ||
+                reasons.find("noise") != std::string::npos)
+        << c.name << ": " << reasons;
+  }
 }
 
 // The cut model as a user runs it: a chaton cut true to its design but not to the CAD's

@@ -51,9 +51,9 @@ inline ReconstructResult two_photo_result() {
   first.predicted_fitted_px = {{100.5, 199.75}, {1500.25, 700.0}};
   PhotoTraces second = first;
   result.photos = {first, second};
-  result.residuals = {{0, {100, 200}, {100.5, 199.75}, "table pavilion_1 table", "TRT"},
-                      {0, {1500, 700}, {1500.25, 700.0}, "crown_2", "R"},
-                      {1, {40, 1400}, {40.0, 1400.125}, "crown_3", "R"}};
+  result.residuals = {{0, {100, 200}, {100.5, 199.75}, "table pavilion_1 table", "TRT", {}, {}},
+                      {0, {1500, 700}, {1500.25, 700.0}, "crown_2", "R", {}, {}},
+                      {1, {40, 1400}, {40.0, 1400.125}, "crown_3", "R", {}, {}}};
   // Beyond 3 sigma: crown_1's normal (10 sigma), <script>'s normal (59 sigma) and table's
   // distance (5 sigma); the other three cells are within. Every facet on enough traces
   // (table exactly kFewTraces).

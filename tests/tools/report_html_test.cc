@@ -182,8 +182,8 @@ TEST(ReportHtml, ScatterPutsATraceOfResidualRmsOnTheRmsCircle) {
   ReconstructResult result;
   result.rms_px = 0.5;
   // Residual detected - predicted = (0.5, 0): exactly at the RMS distance from the origin.
-  result.residuals = {{0, {10.5, 20.0}, {10.0, 20.0}, "", ""},
-                      {0, {10.0, 20.25}, {10.0, 20.0}, "", ""}};  // dv = +0.25: below
+  result.residuals = {{0, {10.5, 20.0}, {10.0, 20.0}, "", "", {}, {}},
+                      {0, {10.0, 20.25}, {10.0, 20.0}, "", "", {}, {}}};  // dv = +0.25: below
   const std::string scatter = svg_of_class(reconstruct_report_html(result, "t"), "scatter");
   const double centre_x = std::stod(attribute(scatter, "<circle class=\"rms\"", "cx"));
   const double centre_y = std::stod(attribute(scatter, "<circle class=\"rms\"", "cy"));
@@ -206,10 +206,10 @@ TEST(ReportHtml, HistogramCountsResidualMagnitudes) {
   result.rms_px = 1.0;
   // Magnitudes 1, 1, 1 (3-4-5 scaled: (0.6, 0.8)) and 2: at least five bins over [0, 2], so
   // the ones and the two fall in different bins, three to one.
-  result.residuals = {{0, {1.0, 0.0}, {0.0, 0.0}, "", ""},
-                      {0, {0.0, 1.0}, {0.0, 0.0}, "", ""},
-                      {0, {0.6, 0.8}, {0.0, 0.0}, "", ""},
-                      {0, {2.0, 0.0}, {0.0, 0.0}, "", ""}};
+  result.residuals = {{0, {1.0, 0.0}, {0.0, 0.0}, "", "", {}, {}},
+                      {0, {0.0, 1.0}, {0.0, 0.0}, "", "", {}, {}},
+                      {0, {0.6, 0.8}, {0.0, 0.0}, "", "", {}, {}},
+                      {0, {2.0, 0.0}, {0.0, 0.0}, "", "", {}, {}}};
   const std::string histogram = svg_of_class(reconstruct_report_html(result, "t"), "histogram");
   const size_t bars = histogram.find("<g class=\"bars\"");
   const std::string group = histogram.substr(bars, histogram.find("</g>", bars) - bars);
@@ -277,7 +277,8 @@ TEST(ReportHtml, NonFiniteValuesAreNeitherPrintedNorDrawn) {
   photo.predicted_cad_px = {{inf, inf}};
   photo.predicted_fitted_px = {{nan, nan}};
   result.photos = {photo};
-  result.residuals = {{0, {nan, 0.0}, {0.0, 0.0}, "", ""}, {0, {10.0, 20.0}, {10.5, 20.0}, "", ""}};
+  result.residuals = {{0, {nan, 0.0}, {0.0, 0.0}, "", "", {}, {}},
+                      {0, {10.0, 20.0}, {10.5, 20.0}, "", "", {}, {}}};
   result.deviations = {{"crown_1", nan, inf, -inf, nan}};
   result.parameters = {{"p", nan, inf, 0.0, false}};
   const std::string html = reconstruct_report_html(result, "t");
@@ -299,6 +300,26 @@ TEST(ReportHtml, PhotoWithoutTracesOrSizeStillGetsItsFrame) {
   EXPECT_EQ(tag_balance_error(html), "");
   EXPECT_EQ(count_of(html, "<svg"), 3u);
   EXPECT_FALSE(has_non_finite_text(html));
+}
+
+// The status is the first section: an ok fit says so; an unreliable one is drawn in red
+// (its own class) with every reason, escaped, before the summary.
+TEST(ReportHtml, StatusComesFirstAndAnUnreliableOneGivesItsReasons) {
+  ReconstructResult result = two_photo_result();
+  const std::string ok = reconstruct_report_html(result, "t");
+  EXPECT_NE(ok.find("<section id=\"status\" class=\"status-ok\">"), std::string::npos);
+  EXPECT_EQ(ok.find("status-reasons"), std::string::npos);
+  result.status = "unreliable";
+  result.status_reasons = {"Only 3 traces matched.", "Facet <x> moved 3 deg."};
+  const std::string html = reconstruct_report_html(result, "t");
+  EXPECT_EQ(tag_balance_error(html), "");
+  const std::size_t status = html.find("<section id=\"status\" class=\"status-unreliable\">");
+  ASSERT_NE(status, std::string::npos);
+  EXPECT_LT(status, html.find("<section id=\"summary\""));
+  EXPECT_NE(html.find("<li>Only 3 traces matched.</li>"), std::string::npos);
+  EXPECT_NE(html.find("<li>Facet &lt;x&gt; moved 3 deg.</li>"), std::string::npos);
+  // The red comes from the stylesheet's rule for that class.
+  EXPECT_NE(html.find("#status.status-unreliable { border: 2px solid #c00;"), std::string::npos);
 }
 
 }  // namespace
