@@ -81,6 +81,10 @@ inline void set_fit_counters(benchmark::State& state, const inverse::Reconstruct
   state.counters["worst_normal_deg"] = difference.worst_normal_deg;
   state.counters["rms_px"] = fit.rms_px;
   state.counters["matched"] = fit.matched;
+  // 1: fit.status ok; 0: unreliable (inverse/fit_status.h). sigma_scale: the chi-square's
+  // inflation of the sigmas (1: passed).
+  state.counters["status_ok"] = fit.ok() ? 1 : 0;
+  state.counters["sigma_scale"] = fit.chi_square.sigma_scale;
 }
 
 // The last demo-photo fit, for the per-facet table printed after the benchmarks.

@@ -152,9 +152,11 @@ void judge_fit(const PassContext& context, const FitState& state, const RoundMat
         "freedom, p = %.1e)",
         std::sqrt(check.chi2 / check.dof), check.chi2, check.dof, check.p_value);
     if (check.sigma_scale > kWellAboveNoise)
-      reasons.push_back(what +
-                        ": well above it, so the model, the matches or the detections are wrong; "
-                        "the sigmas are inflated by that factor.");
+      reasons.push_back(
+          what +
+          ": well above it, so the model (the rig, the CAD, its size), the matches or the "
+          "detections are wrong; "
+          "the sigmas are inflated by that factor.");
     else
       result->log.push_back("chi-square check: " + what +
                             "; the sigmas are inflated by that factor");
