@@ -4,6 +4,8 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "inverse/chi_square.h"
@@ -48,8 +50,12 @@ bool linearise(ceres::Problem* problem, const std::vector<ceres::ResidualBlockId
   return out->residuals.allFinite() && out->jacobian.allFinite();
 }
 
-// The deletion statistic of the rows of `traces` (2 per trace).
-GroupConsistency group_check(const Linearised& lin, const Eigen::MatrixXd& inverse_normal,
+// The deletion statistic of the rows of `traces` (2 per trace). H_gg = B B^T with
+// B = J_g L^-T (N = J^T J = L L^T) has rank <= the parameter count p, so everything is done
+// in p dimensions: the eigenpairs (s_i, v_i) of C = B^T B give H_gg's non-zero eigenvalues
+// s_i on q_i = B v_i / sqrt(s_i), where I - H_gg has 1 - s_i; elsewhere it is 1. Cost
+// O(n p^2) for a group of n residuals instead of O(n^3).
+GroupConsistency group_check(const Linearised& lin, const Eigen::LLT<Eigen::MatrixXd>& normal,
                              const std::vector<int>& traces, double noise_scale) {
   GroupConsistency check;
   std::vector<int> rows;
@@ -61,22 +67,34 @@ GroupConsistency group_check(const Linearised& lin, const Eigen::MatrixXd& inver
   }
   if (rows.empty()) return check;
   const int n = static_cast<int>(rows.size());
-  Eigen::MatrixXd jacobian_g(n, lin.jacobian.cols());
+  const Eigen::Index p = lin.jacobian.cols();
+  Eigen::MatrixXd jacobian_g(n, p);
   Eigen::VectorXd residual_g(n);
   for (int i = 0; i < n; ++i) {
     jacobian_g.row(i) = lin.jacobian.row(rows[i]);
     residual_g[i] = lin.residuals[rows[i]] / noise_scale;
   }
-  const Eigen::MatrixXd unexplained =
-      Eigen::MatrixXd::Identity(n, n) - jacobian_g * inverse_normal * jacobian_g.transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(unexplained);
-  for (int k = 0; k < n; ++k) {
-    const double lambda = eigen.eigenvalues()[k];
-    if (lambda < kMinUnexplained) continue;
-    const double along = eigen.eigenvectors().col(k).dot(residual_g);
-    check.chi2 += along * along / lambda;
-    ++check.dof;
+  const auto lower = normal.matrixL();
+  // C = L^-1 (J_g^T J_g) L^-T, and B^T r = L^-1 J_g^T r.
+  const Eigen::MatrixXd half = lower.solve(jacobian_g.transpose() * jacobian_g);
+  const Eigen::MatrixXd c = lower.solve(half.transpose());
+  const Eigen::VectorXd b_r = lower.solve(jacobian_g.transpose() * residual_g);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (c + c.transpose()));
+  check.chi2 = residual_g.squaredNorm();
+  check.dof = n;
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const double explained = eigen.eigenvalues()[k];
+    if (!(explained > 1e-12)) continue;
+    const double along2 = std::pow(eigen.eigenvectors().col(k).dot(b_r), 2) / explained;
+    const double unexplained = 1.0 - explained;
+    if (unexplained < kMinUnexplained) {
+      check.chi2 -= along2;  // a direction the group fits alone: no test of the rest
+      --check.dof;
+    } else {
+      check.chi2 += along2 * (1.0 / unexplained - 1.0);
+    }
   }
+  check.chi2 = std::max(0.0, check.chi2);
   check.p_value = check.dof > 0 ? chi_square_upper_tail(check.chi2, check.dof) : 1.0;
   return check;
 }
@@ -96,13 +114,10 @@ FitConsistency leave_out_consistency(const ProblemSetup& setup,
   build_problem(setup, matched, blocks, &problem, &trace_blocks);
   Linearised lin;
   if (!linearise(&problem, trace_blocks, &lin)) return result;
-  const Eigen::MatrixXd normal = lin.jacobian.transpose() * lin.jacobian;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);  // the priors keep it positive definite
-  if (ldlt.info() != Eigen::Success) return result;
-  const Eigen::MatrixXd inverse_normal =
-      ldlt.solve(Eigen::MatrixXd::Identity(normal.rows(), normal.cols()));
-  result.valid = inverse_normal.allFinite();
-  if (!result.valid) return result;
+  // The priors keep J^T J positive definite.
+  const Eigen::LLT<Eigen::MatrixXd> normal(lin.jacobian.transpose() * lin.jacobian);
+  if (normal.info() != Eigen::Success) return result;
+  result.valid = true;
 
   const std::size_t facets = setup.cad->facets.size();
   std::vector<std::vector<int>> by_facet(facets), by_photo(setup.photos->size());
@@ -113,12 +128,12 @@ FitConsistency leave_out_consistency(const ProblemSetup& setup,
     by_photo[matched[t].photo].push_back(static_cast<int>(t));
   }
   for (std::size_t f = 0; f < facets; ++f) {
-    result.facets.push_back(group_check(lin, inverse_normal, by_facet[f], noise_scale));
+    result.facets.push_back(group_check(lin, normal, by_facet[f], noise_scale));
     result.facets.back().name = setup.cad->facets[f].name;
   }
   if (by_photo.size() >= 2)
     for (std::size_t p = 0; p < by_photo.size(); ++p) {
-      result.photos.push_back(group_check(lin, inverse_normal, by_photo[p], noise_scale));
+      result.photos.push_back(group_check(lin, normal, by_photo[p], noise_scale));
       result.photos.back().name = "photo_" + std::to_string(p + 1);
     }
   return result;
