@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -83,6 +84,10 @@ void run_reconstruct(ReconstructArguments& a) {
       a.style,
       output.summary + "wrote " + a.out + (a.report.empty() ? "" : " and " + a.report) + "\n",
       summary);
+  // Written in full, and exit 1 (tools/cli.cc): a script must not take it for a measurement.
+  if (!output.result.ok())
+    throw std::runtime_error("reconstruct: the fit is " + output.result.status + ": " +
+                             output.result.status_reasons.front() + " (" + a.out + ")");
 }
 
 }  // namespace

@@ -75,7 +75,7 @@ document.getElementById('page').onload = async () => {
     const r = svg.getBoundingClientRect();
     if (r.width < 50 || r.height < 50 || svg.childElementCount < 2) out.empty.push(name(svg));
   }
-  const status = doc.getElementById('fit-status');
+  const status = doc.getElementById('status');
   if (status) { out.status_top = status.getBoundingClientRect().top;
                 out.status_text = status.textContent.trim();
                 if (status.getBoundingClientRect().height < 5) out.empty.push(name(status)); }

@@ -1,6 +1,6 @@
 // The HTML reports opened in a real browser (headless Chromium): every image loads, no panel
-// renders empty, the fit status (or, until a report carries one, the summary) sits at the top,
-// and the screenshot shows a drawn page. Skips, saying why, only when Chromium is missing.
+// renders empty, the fit status sits at the top, and the screenshot shows a drawn page. Skips,
+// saying why, only when Chromium is missing.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,14 +36,9 @@ class ReportInBrowser : public test::ScratchDirTest {
     EXPECT_TRUE(page["broken"].empty()) << page.dump();
     EXPECT_TRUE(page["empty"].empty()) << page.dump();
     EXPECT_GE(page["panels"].get<int>(), 6) << page.dump();
-    if (!page["status_top"].is_null()) {
-      EXPECT_LT(page["status_top"].get<double>(), kTopPx) << page.dump();
-      EXPECT_FALSE(page["status_text"].get<std::string>().empty());
-    } else {
-      // No status section in this report yet: its place is right above the summary.
-      ASSERT_FALSE(page["summary_top"].is_null()) << page.dump();
-      EXPECT_LT(page["summary_top"].get<double>(), kTopPx) << page.dump();
-    }
+    ASSERT_FALSE(page["status_top"].is_null()) << page.dump();
+    EXPECT_LT(page["status_top"].get<double>(), kTopPx) << page.dump();
+    EXPECT_NE(page["status_text"].get<std::string>().find("Status:"), std::string::npos);
     expect_drawn_screenshot(check.screenshot_png);
   }
 
