@@ -9,6 +9,10 @@ option(FACETLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # Off by default so that a newer compiler's new warnings do not stop a user's build;
 # scripts/build (and so scripts/test and CI) turns it on.
 option(FACETLAB_WERROR "Treat compiler warnings in facetlab's own code as errors" OFF)
+# A unity build compiles a third less (docs/performance.md, "Build time"); scripts/build
+# turns it on. The sanitizer build in scripts/test leaves it off, so every file still
+# compiles on its own includes.
+option(FACETLAB_UNITY_BUILD "Compile each target's sources in batches of six" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)

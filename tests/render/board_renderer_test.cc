@@ -11,20 +11,16 @@
 #include <string>
 
 #include "rig/rig_json.h"
+#include "tests/render/lab_rig.h"
 #include "util/error.h"
 
 namespace facetlab::render {
 
-using rig::read_rig_file;
 using rig::Rig;
 namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
-
-Rig plane_rig() {
-  return read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
-}
 
 SensorSettings board_sensor() {
   SensorSettings sensor;

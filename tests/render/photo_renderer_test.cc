@@ -16,6 +16,7 @@
 #include "render/render_truth.h"
 #include "render/sensor_model.h"
 #include "rig/rig_json.h"
+#include "tests/render/lab_rig.h"
 #include "util/error.h"
 #include "util/math.h"
 
@@ -23,17 +24,12 @@ namespace facetlab::render {
 
 using rig::pixel_from_screen_point;
 using rig::pixel_in_image;
-using rig::read_rig_file;
 using rig::Rig;
 using rig::scene_for_rig;
 namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
-
-Rig plane_rig() {
-  return read_rig_file(std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json");
-}
 
 // A distortion-free camera at (0, 0, -20) looking straight up (+z) at the plane screen
 // z = 120: a screen point (x, y) images at u = cx + f x / 140, v = cy + f y / 140, an
