@@ -11,8 +11,8 @@ add_library(facetlab_forward STATIC
   cuts/prism.cc
   cuts/round_brilliant.cc
   cuts/step_cut.cc
-  gear_tiers.cc
   edge_rays.cc
+  gear_tiers.cc
   gemcad_asc.cc
   gemcad_asc_writer.cc
   material.cc
@@ -22,6 +22,7 @@ add_library(facetlab_forward STATIC
   proportions.cc
   protrusions.cc
   scene_json.cc
+  screen_geometry.cc
   stone.cc
   stone_file.cc
   stone_geometry.cc

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "forward/edge_rays.h"
+#include "forward/screen_geometry.h"
 
 namespace facetlab::forward {
 namespace {
@@ -273,27 +274,6 @@ std::vector<Protrusion> exit_beam_protrusions(const ProtrusionSetup& setup, cons
     result.push_back(std::move(p));
   }
   return result;
-}
-
-double screen_distance_mm(const Screen& s, const Eigen::Vector3d& p, const Eigen::Vector3d& d) {
-  if (s.kind == Screen::Kind::kFar) return -1.0;
-  if (s.kind == Screen::Kind::kPlane) {
-    const double along = d.dot(s.normal_in_rig);
-    if (std::abs(along) < 1e-15) return -1.0;
-    return (s.point_in_rig - p).dot(s.normal_in_rig) / along;
-  }
-  // Sphere: the larger root of |p + t d - c|^2 = R^2 (the ray starts inside).
-  const Eigen::Vector3d m = p - s.center_in_rig;
-  const double b = m.dot(d);
-  const double c = m.squaredNorm() - s.radius_mm * s.radius_mm;
-  const double disc = b * b - c;
-  if (disc < 0) return -1.0;
-  return -b + std::sqrt(disc);
-}
-
-Eigen::Vector3d screen_normal_at(const Screen& s, const Eigen::Vector3d& point_in_rig) {
-  if (s.kind == Screen::Kind::kSphere) return (point_in_rig - s.center_in_rig).normalized();
-  return s.normal_in_rig;
 }
 
 }  // namespace facetlab::forward

@@ -54,11 +54,4 @@ EdgeProfile edge_profile(const Stone& stone, int facet_a, int facet_b);
 // The protrusions of one exit beam, one per rounded edge among its sides.
 std::vector<Protrusion> exit_beam_protrusions(const ProtrusionSetup& setup, const ExitPath& exit);
 
-// Where the ray p + t d (rig frame) meets the screen: t > 0, or a negative value when it
-// does not (far screens included). Sphere screens are met from inside.
-double screen_distance_mm(const Screen& screen, const Eigen::Vector3d& p_in_rig,
-                          const Eigen::Vector3d& d_in_rig);
-// The screen's unit normal at a point on it.
-Eigen::Vector3d screen_normal_at(const Screen& screen, const Eigen::Vector3d& point_in_rig);
-
 }  // namespace facetlab::forward

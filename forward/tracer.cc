@@ -10,6 +10,7 @@
 #include "forward/narrow_facets.h"
 #include "forward/optics/stokes_frame.h"
 #include "forward/protrusions.h"
+#include "forward/screen_geometry.h"
 #include "forward/stone_geometry.h"
 #include "util/error.h"
 #include "util/math.h"
@@ -418,7 +419,7 @@ class Tracer {
     exit.events = std::move(events);
     exit.depth = static_cast<int>(exit.events.size());
     exit.tree_node = node;
-    exit.screen = project_to_screen(exit);
+    exit.screen = trace_on_screen(scene_.screen, exit);
     if (protrusions_on_) add_protrusions(points_in_stone, labels, &exit);
     result_.energy.exited_w += exit.flux_w;
     result_.exit_beams.push_back(std::move(exit));
@@ -443,47 +444,6 @@ class Tracer {
     exit->protrusions = exit_beam_protrusions(protrusion_setup_, path);
     exit->path = std::move(path.path);
     exit->events = std::move(path.events);
-  }
-
-  // Distance along the ray to the screen, or a negative value when it does not reach it.
-  double screen_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& d) const {
-    return screen_distance_mm(scene_.screen, p, d);
-  }
-
-  std::optional<ScreenTrace> project_to_screen(const ExitBeam& exit) const {
-    const Screen& s = scene_.screen;
-    if (s.kind == Screen::Kind::kFar) return std::nullopt;
-    ScreenTrace trace;
-    const Eigen::Vector3d& d = exit.direction_in_rig;
-    for (const auto& p : exit.cross_section_in_rig) {
-      const double t = screen_distance(p, d);
-      if (!(t > 0)) return std::nullopt;
-      trace.polygon_in_rig.push_back(p + t * d);
-    }
-    const double t_centroid = screen_distance(exit.centroid_in_rig, d);
-    if (!(t_centroid > 0)) return std::nullopt;
-    trace.centroid_in_rig = exit.centroid_in_rig + t_centroid * d;
-    const Eigen::Vector3d normal = screen_normal_at(s, trace.centroid_in_rig);
-    // A collimated beam's footprint: its perpendicular area over the cosine to the screen.
-    const double cosine = std::abs(d.dot(normal));
-    trace.area_mm2 = cosine > 0 ? exit.area_mm2 / cosine : INFINITY;
-    trace.irradiance_w_per_mm2 = trace.area_mm2 > 0 ? exit.flux_w / trace.area_mm2 : 0.0;
-    if (s.hole_radius_mm > 0 && hole_contains(trace.centroid_in_rig)) return std::nullopt;
-    return trace;
-  }
-
-  // The laser hole is centred where the rig's z axis (the laser axis) meets the screen.
-  bool hole_contains(const Eigen::Vector3d& point_on_screen) const {
-    const Screen& s = scene_.screen;
-    Eigen::Vector3d center = s.center_in_rig;
-    if (s.kind == Screen::Kind::kPlane) {
-      const double along = s.normal_in_rig.z();
-      if (std::abs(along) < 1e-15) return false;
-      center = Eigen::Vector3d(0, 0, s.point_in_rig.dot(s.normal_in_rig) / along);
-    } else {
-      center = s.center_in_rig + Eigen::Vector3d(0, 0, s.radius_mm);
-    }
-    return (point_on_screen - center).norm() < s.hole_radius_mm;
   }
 
   const Stone& stone_;

@@ -11,6 +11,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "forward/screen_geometry.h"
 #include "render/energy_buffer.h"
 #include "render/trace_cells.h"
 #include "util/error.h"
@@ -18,12 +19,12 @@
 
 namespace facetlab::render {
 
+using forward::in_screen_hole;
+using forward::screen_hole_center_in_rig;
 using rig::Camera;
-using rig::in_screen_hole;
 using rig::pixel_from_screen_point;
 using rig::pixel_in_image;
 using rig::Rig;
-using rig::screen_hole_center_in_rig;
 using rig::screen_point_from_pixel;
 
 namespace {

@@ -52,22 +52,6 @@ std::optional<Eigen::Vector3d> direction_from_pixel(const Rig& rig, const Eigen:
   });
 }
 
-std::optional<Eigen::Vector3d> screen_hole_center_in_rig(const forward::Screen& screen) {
-  if (screen.kind == forward::Screen::Kind::kSphere) {
-    return Eigen::Vector3d(screen.center_in_rig + Eigen::Vector3d(0, 0, screen.radius_mm));
-  }
-  if (screen.kind != forward::Screen::Kind::kPlane) return std::nullopt;
-  const double along = screen.normal_in_rig.z();
-  if (std::abs(along) < 1e-15) return std::nullopt;
-  return Eigen::Vector3d(0, 0, screen.point_in_rig.dot(screen.normal_in_rig) / along);
-}
-
-bool in_screen_hole(const forward::Screen& screen, const Eigen::Vector3d& point_in_rig) {
-  if (!(screen.hole_radius_mm > 0.0)) return false;
-  const std::optional<Eigen::Vector3d> center = screen_hole_center_in_rig(screen);
-  return center && (point_in_rig - *center).norm() < screen.hole_radius_mm;
-}
-
 bool pixel_in_image(const Camera& camera, const Eigen::Vector2d& pixel) {
   return pixel.x() >= -0.5 && pixel.x() < camera.width_px - 0.5 && pixel.y() >= -0.5 &&
          pixel.y() < camera.height_px - 0.5;

@@ -168,11 +168,6 @@ std::optional<Eigen::Vector2d> pixel_from_direction(const Rig& rig,
                                                     const Eigen::Vector3d& direction_in_rig);
 std::optional<Eigen::Vector3d> direction_from_pixel(const Rig& rig, const Eigen::Vector2d& pixel);
 
-// Centre of the laser hole: where the rig's z axis meets the screen (as forward's tracer
-// places it: plane at x = y = 0, sphere at its top); nullopt for a plane parallel to z.
-std::optional<Eigen::Vector3d> screen_hole_center_in_rig(const forward::Screen& screen);
-bool in_screen_hole(const forward::Screen& screen, const Eigen::Vector3d& point_in_rig);
-
 // Whether the pixel lies on the image: [-0.5, w - 0.5) x [-0.5, h - 0.5) (pixel centres at
 // whole numbers).
 bool pixel_in_image(const Camera& camera, const Eigen::Vector2d& pixel);

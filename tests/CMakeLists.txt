@@ -57,6 +57,7 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   protrusions_test.cc
   ray_plane_test.cc
   scene_json_test.cc
+  screen_geometry_test.cc
   snell_test.cc
   stone_geometry_cgal_test.cc
   stone_geometry_test.cc

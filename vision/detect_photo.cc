@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
+#include "forward/screen_geometry.h"
 #include "util/error.h"
 #include "util/math.h"
 #include "vision/png_structure.h"
@@ -68,7 +69,7 @@ cv::Mat decode_image(const std::string& bytes, const std::string& name) {
 std::optional<PixelCircle> hole_in_pixels(const rig::Rig& rig) {
   const double radius_mm = rig.screen.hole_radius_mm;
   if (!(radius_mm > 0)) return std::nullopt;
-  const auto centre = rig::screen_hole_center_in_rig(rig.screen);
+  const auto centre = forward::screen_hole_center_in_rig(rig.screen);
   if (!centre) return std::nullopt;
   // The surface normal at the hole: the plane's, or the sphere's radial direction.
   const Eigen::Vector3d normal =

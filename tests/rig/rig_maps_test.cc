@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "forward/scene_json.h"
+#include "forward/screen_geometry.h"
 #include "tests/rig/rig_fixtures.h"
 
 namespace facetlab::rig {
@@ -165,12 +166,12 @@ TEST(RigMaps, MissesAreReportedNotInvented) {
 
 TEST(RigMaps, LaserHoleIsOnTheAxis) {
   const Rig plane = plane_rig();
-  EXPECT_TRUE(in_screen_hole(plane.screen, Eigen::Vector3d(0, 0, 120)));
-  EXPECT_TRUE(in_screen_hole(plane.screen, Eigen::Vector3d(3.4, 0, 120)));
-  EXPECT_FALSE(in_screen_hole(plane.screen, Eigen::Vector3d(0, 3.6, 120)));
+  EXPECT_TRUE(forward::in_screen_hole(plane.screen, Eigen::Vector3d(0, 0, 120)));
+  EXPECT_TRUE(forward::in_screen_hole(plane.screen, Eigen::Vector3d(3.4, 0, 120)));
+  EXPECT_FALSE(forward::in_screen_hole(plane.screen, Eigen::Vector3d(0, 3.6, 120)));
   const Rig sphere = sphere_rig();
-  EXPECT_TRUE(in_screen_hole(sphere.screen, Eigen::Vector3d(0, 0, 100)));
-  EXPECT_FALSE(in_screen_hole(sphere.screen, Eigen::Vector3d(0, 60, 80)));
+  EXPECT_TRUE(forward::in_screen_hole(sphere.screen, Eigen::Vector3d(0, 0, 100)));
+  EXPECT_FALSE(forward::in_screen_hole(sphere.screen, Eigen::Vector3d(0, 60, 80)));
 }
 
 using Jet3 = ceres::Jet<double, 3>;
