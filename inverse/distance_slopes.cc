@@ -37,12 +37,15 @@ void add_distance_slopes(const forward::Stone& cad, const FitParameters& paramet
   const double n_stone = cad.material.refractive_index.at(photo.rig.laser.wavelength_nm);
   const std::map<PathKey, int> base_paths = unique_paths(*beams);
   for (PredictedBeam& beam : *beams) beam.distance_slopes.clear();
+  // The moved stones' beams give pixels and fluxes only: their protrusions are not needed.
+  PredictionOptions moved_options = options;
+  moved_options.protrusions = false;
 
   for (std::size_t facet = 0; facet < cad.facets.size(); ++facet) {
     FitParameters moved = parameters;
     moved.distances_mm[facet] += step_mm;
     const std::vector<PredictedBeam> moved_beams = predict_traces_with_laser_tilt(
-        stone_from_parameters(cad, moved), pose, photo.rig, laser_tilt_rad, options);
+        stone_from_parameters(cad, moved), pose, photo.rig, laser_tilt_rad, moved_options);
     const std::vector<forward::Plane<double>> moved_planes = planes_in_stone(moved);
     for (const auto& [key, moved_index] : unique_paths(moved_beams)) {
       const auto base = base_paths.find(key);

@@ -6,6 +6,7 @@
 
 #include "forward/tracer.h"
 #include "inverse/beam_path.h"
+#include "rig/protrusion_angles.h"
 
 namespace facetlab::inverse {
 namespace {
@@ -69,6 +70,15 @@ std::vector<forward::Plane<double>> planes_in_rig(const forward::Stone& stone,
   return planes;
 }
 
+// Whether any edge of the stone is rounded (a radius > 0 for all or for some edges).
+bool has_rounded_edges(const forward::Stone& stone) {
+  if (!stone.edges) return false;
+  if (stone.edges->rounding_radius_mm > 0) return true;
+  for (const auto& edge : stone.edges->overrides)
+    if (edge.profile.radius_mm > 0 || !edge.profile.curvature_per_mm.empty()) return true;
+  return false;
+}
+
 }  // namespace
 
 std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
@@ -78,6 +88,8 @@ std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
   scene.stone_pose = rig_from_stone;
   scene.limits = options.limits;
   scene.model.polarisation = true;
+  if (options.protrusions && has_rounded_edges(stone))
+    scene.model.edges = forward::EdgeModel::kAnalytic;
   const forward::TraceResult result = forward::trace_scene(stone, scene);
   const std::vector<forward::Plane<double>> planes = planes_in_rig(stone, rig_from_stone);
   const double n_stone = stone.material.refractive_index.at(rig.laser.wavelength_nm);
@@ -116,6 +128,7 @@ std::vector<PredictedBeam> predict_traces(const forward::Stone& stone,
     if (!central_pixel) continue;
     beam.pixel = *pixel;
     beam.correction_px = *pixel - *central_pixel;
+    beam.protrusion_angles_rad = rig::protrusion_image_angles_rad(rig, exit);
     beams.push_back(std::move(beam));
   }
   std::sort(beams.begin(), beams.end(),

@@ -44,6 +44,9 @@ struct PredictedBeam {
   // How uncertain flux_w is (decades) because the facet distances are
   // (inverse/flux_agreement.h, distance_flux_sigma); 0 when not known.
   double log10_flux_sigma = 0.0;
+  // The image directions (rad, from +u toward +v) in which the beam's edge protrusions leave
+  // its trace (rig/protrusion_angles.h); empty for a stone without rounded edges.
+  std::vector<double> protrusion_angles_rad;
 };
 
 struct PredictionOptions {
@@ -51,6 +54,9 @@ struct PredictionOptions {
   double min_flux_rel = 1e-4;   // of the brightest trace in the image
   double edge_margin_px = 4.0;  // traces whose centroid is this close to the border are left out
   int subdivisions = 4;         // each fan triangle is cut into subdivisions^2 cells
+  // Predict the edge protrusions (analytic model, thesis ch. 8.3) when the stone's edges are
+  // rounded; a stone without rounding is traced without them either way.
+  bool protrusions = true;
 };
 
 // The stone at rig_from_stone on the rig, its visible traces (in the image, outside the

@@ -126,6 +126,10 @@ struct ReconstructOptions {
   // polygon shapes leave ~0.3 px errors that the detector's own sigma does not include.
   double min_sigma_px = 0.3;
   bool fit_distances = true;
+  // Predict each trace's edge protrusions (inverse/prediction.h) when the CAD stone's edges
+  // are rounded: the matcher compares their directions with the detected ones and the fit's
+  // residuals list them.
+  bool predict_protrusions = true;
   // Once the matches have settled, the distances are fitted from the traces' centroids
   // (inverse/distance_slopes.h) and, if this is > 0, their fluxes as well: a residual per
   // matched trace, log10 of detected over predicted flux, in units of this sigma. Off by
@@ -180,7 +184,7 @@ struct TraceResidual {
   std::string path;  // facet names joined by ' '
   std::string events;
   // Image angles (deg, from +u toward +v) of the edge protrusions: the detection's, and the
-  // prediction's (none predicted yet).
+  // prediction's (when the CAD stone has rounded edges, inverse/prediction.h).
   std::vector<double> protrusions_detected_deg, protrusions_predicted_deg;
 };
 

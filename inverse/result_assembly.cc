@@ -63,6 +63,8 @@ void assemble_result(const PassContext& context, const FitState& state,
     r.events = m.beam.events;
     for (double angle_rad : photos[m.photo].detected[m.detected].protrusion_angles_rad)
       r.protrusions_detected_deg.push_back(angle_rad * kDegPerRad);
+    for (double angle_rad : m.beam.protrusion_angles_rad)
+      r.protrusions_predicted_deg.push_back(angle_rad * kDegPerRad);
     result->residuals.push_back(r);
   }
   result->matched = static_cast<int>(final_round.matched.size());

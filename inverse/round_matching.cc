@@ -24,6 +24,7 @@ std::vector<PredictedTrace> as_predicted_traces(const std::vector<PredictedBeam>
     trace.pixel = beam.pixel;
     trace.flux_w = beam.flux_w;
     trace.log10_flux_sigma = beam.log10_flux_sigma;
+    trace.protrusion_angles_rad = beam.protrusion_angles_rad;
     traces.push_back(trace);
   }
   return traces;
@@ -33,6 +34,7 @@ PredictionOptions prediction_options(const ReconstructOptions& options) {
   PredictionOptions prediction;
   prediction.limits = options.trace_limits;
   prediction.min_flux_rel = options.min_predicted_flux_rel;
+  prediction.protrusions = options.predict_protrusions;
   return prediction;
 }
 

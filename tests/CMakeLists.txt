@@ -104,6 +104,7 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   laser_tilt_test.cc
   match_costs_test.cc
   pixel_grid_test.cc
+  protrusion_prediction_test.cc
   reconstruct_test.cc
   stone_comparison_test.cc
   vote_support_test.cc)

@@ -59,6 +59,9 @@ void add_fit_options(CLI::App* command, inverse::ReconstructOptions* o, Detectio
   command->add_flag_callback(
       "--no-distances", [o] { o->fit_distances = false; },
       "Hold facet distances at the CAD (fit normals and the seat only)");
+  command->add_flag_callback(
+      "--no-protrusions", [o] { o->predict_protrusions = false; },
+      "Do not predict edge protrusions for a CAD stone with rounded edges (docs/protrusions.md)");
   defaulted("--flux-sigma-decades", o->flux_sigma_decades,
             "Also fit distances to the traces' fluxes, log10 ratio with this sigma "
             "(0: centroids only; docs/reconstruction.md)",
