@@ -4,6 +4,7 @@ set(facetlab_benchmarks
   correspondence_bench
   detect_bench
   polygon_clip_bench
+  prediction_bench
   reconstruct_bench
   render_bench
   tracer_bench)
