@@ -107,3 +107,8 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
   trace_command_test.cc)
 # The CLI tests run the binary itself.
 add_dependencies(facetlab_tools_tests facetlab)
+facetlab_test_binary(calib LINK facetlab_calib facetlab_render SOURCES
+  camera_io_test.cc
+  intrinsics_test.cc
+  screen_pose_test.cc
+  split_check_test.cc)

@@ -4,6 +4,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(facetlab_cli STATIC
   batch_command.cc
+  calibrate_command.cc
   cli.cc
   compare_command.cc
   detect_command.cc
@@ -24,7 +25,7 @@ add_library(facetlab_cli STATIC
   trace_command.cc)
 target_include_directories(facetlab_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facetlab_cli PUBLIC facetlab_forward facetlab_rig facetlab_render
-                                          facetlab_vision facetlab_inverse CLI11::CLI11
+                                          facetlab_vision facetlab_inverse facetlab_calib CLI11::CLI11
                                           ${OpenCV_LIBS})
 target_include_directories(facetlab_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(facetlab_cli PRIVATE FACETLAB_VERSION="${PROJECT_VERSION}")

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "tools/batch_command.h"
+#include "tools/calibrate_command.h"
 #include "tools/compare_command.h"
 #include "tools/detect_command.h"
 #include "tools/reconstruct_command.h"
@@ -25,6 +26,7 @@ int run(int argc, char** argv) {
   add_trace_command(app);
   add_render_command(app);
   add_detect_command(app);
+  add_calibrate_command(app);
   add_reconstruct_command(app);
   add_batch_command(app);
   add_compare_command(app);
