@@ -1,6 +1,7 @@
 # Google Benchmark programs, one per stage; bench/write_performance_md.sh runs them and puts
 # their tables into docs/performance.md.
 set(facetlab_benchmarks
+  calibrate_bench
   correspondence_bench
   detect_bench
   polygon_clip_bench

@@ -108,7 +108,10 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
 # The CLI tests run the binary itself.
 add_dependencies(facetlab_tools_tests facetlab)
 facetlab_test_binary(calib LINK facetlab_calib facetlab_render SOURCES
+  calibrate_cli_test.cc
   camera_io_test.cc
   intrinsics_test.cc
   screen_pose_test.cc
   split_check_test.cc)
+target_include_directories(facetlab_calib_tests PRIVATE ${PROJECT_SOURCE_DIR})
+add_dependencies(facetlab_calib_tests facetlab)

@@ -92,7 +92,8 @@ TEST(Intrinsics, RejectsViewsWithTheReason) {
   EXPECT_EQ(result.views.size(), 8u);
 }
 
-TEST(Intrinsics, ChoosesTheDistortionModelByHeldOutViews) {
+// Release only: 4 cross-validations of 10 views each (about 30 s in Release).
+TEST(IntrinsicsReleaseOnly, ChoosesTheDistortionModelByHeldOutViews) {
   // A strong rational lens needs 8 coefficients; the mild lens is served by 5, and its
   // held-out RMS does not reward the 3 extra.
   const auto rational = random_views(testing::rational_camera(), chessboard(), 10, 3);
@@ -107,6 +108,35 @@ TEST(Intrinsics, ChoosesTheDistortionModelByHeldOutViews) {
   EXPECT_EQ(plain.intrinsics.size(), 9u);
   // The training RMS always favours the richer model; the choice did not follow it.
   EXPECT_LE(plain.model_scores[1].training_rms_px, plain.model_scores[0].training_rms_px);
+}
+
+// The sigmas' coverage: over 12 random view sets, the share of the estimates of fx, fy, cx,
+// cy, k1 and k2 within 1 reported sigma of the truth must be near the 68.3 % of a normal
+// error. 72 estimates, correlated within a set, so the band is wide: a share in [45, 88] %
+// passes, while sigmas half or twice the true spread would give about 38 % or 95 %. Twelve
+// sets keep the test near a minute in Release; 20 would narrow the band only by a quarter.
+TEST(IntrinsicsReleaseOnly, SigmasCoverTheirShareOfTheErrors) {
+  const rig::Camera truth = small_camera();
+  const std::vector<double> expected = true_intrinsics(truth, 5);
+  const int parameters[] = {0, 1, 2, 3, 4, 5};
+  int within = 0, total = 0;
+  for (std::uint64_t set = 0; set < 12; ++set) {
+    const auto views = random_views(truth, chessboard(), 8, 100 + set);
+    IntrinsicsOptions options;
+    options.model = DistortionModel::kFive;
+    const IntrinsicsResult r = calibrate_intrinsics(images_of(views), chessboard(), options);
+    ASSERT_EQ(r.covariance.rows(), 9);
+    for (int i : parameters) {
+      const double z = (r.intrinsics[static_cast<size_t>(i)] - expected[static_cast<size_t>(i)]) /
+                       std::sqrt(r.covariance(i, i));
+      within += std::abs(z) < 1 ? 1 : 0;
+      ++total;
+    }
+  }
+  const double share = static_cast<double>(within) / total;
+  EXPECT_GT(share, 0.45);
+  EXPECT_LT(share, 0.88);
+  RecordProperty("share_within_1_sigma", std::to_string(share));
 }
 
 std::string error_of(const std::vector<NamedImage>& images, const IntrinsicsOptions& options = {}) {

@@ -40,15 +40,19 @@ TEST(SplitCheck, OneViewFromAnotherLensFails) {
   const CheckResult r = check_calibration(images_of(views), chessboard(), options);
   EXPECT_FALSE(r.pass);
   EXPECT_FALSE(r.failures.empty());
+  EXPECT_FALSE(r.agreement_pass);
+  EXPECT_FALSE(r.outliers_pass);
+  EXPECT_FALSE(r.noise_pass);
 }
 
-TEST(SplitCheck, ADistortionModelTooPoorFails) {
+// Release only: 28 calibrations of a wide-angle lens (about 15 s in Release).
+TEST(SplitCheckReleaseOnly, ADistortionModelTooPoorFails) {
   const auto views = random_views(testing::rational_camera(), chessboard(), 14, 23);
   CheckOptions options;
   options.intrinsics.model = DistortionModel::kFive;
   const CheckResult five = check_calibration(images_of(views), chessboard(), options);
   EXPECT_FALSE(five.pass);
-  EXPECT_FALSE(five.noise_pass);
+  EXPECT_FALSE(five.agreement_pass);
   options.intrinsics.model = DistortionModel::kEight;
   const CheckResult eight = check_calibration(images_of(views), chessboard(), options);
   EXPECT_TRUE(eight.pass) << (eight.failures.empty() ? "" : eight.failures.front());
