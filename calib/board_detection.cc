@@ -69,18 +69,20 @@ BoardDetection detect_charuco(const cv::Mat& grey, const BoardSpec& spec,
   if (!marker_ids.empty()) {
     cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, grey, board, corners, ids);
   }
+  const std::string layout =
+      spec.rows % 2 == 0
+          ? "; the markers do not fit this board's layout: OpenCV 4.6 places the markers of "
+            "boards with an even number of rows differently from older versions and other "
+            "tools; print a board with an odd number of rows"
+          : "; the markers do not fit this board's layout (check the board's size and dictionary)";
   if (static_cast<int>(ids.size()) < options.min_corners) {
     out.reason = "too few corners: " + std::to_string(ids.size()) + " found, " +
                  std::to_string(options.min_corners) + " needed";
-    if (spec.rows % 2 == 0 && marker_ids.size() >= 4) {
-      const double rms = charuco_marker_homography_rms_px(grey, spec);
-      if (!(rms < 2.0)) {
-        out.reason +=
-            "; the markers do not fit this board's layout: OpenCV 4.6 places the markers of "
-            "boards with an even number of rows differently from older versions and other "
-            "tools; print a board with an odd number of rows";
-      }
-    }
+    if (!(charuco_layout_misfit(grey, spec) < 0.5)) out.reason += layout;
+    return out;
+  }
+  if (!(charuco_layout_misfit(grey, spec) < 0.5)) {
+    out.reason = "markers out of place" + layout;
     return out;
   }
   // The window must stay inside the white margin between a corner and the markers next
@@ -165,23 +167,28 @@ void refine_corners_from_prediction(const cv::Mat& image, const std::vector<Vect
   }
 }
 
-double charuco_marker_homography_rms_px(const cv::Mat& image, const BoardSpec& spec) {
+double charuco_layout_misfit(const cv::Mat& image, const BoardSpec& spec) {
   const cv::Ptr<cv::aruco::CharucoBoard> board = charuco_board(spec);
   std::vector<std::vector<cv::Point2f>> marker_corners;
   std::vector<int> marker_ids;
   cv::aruco::detectMarkers(grey_8bit(image), board->dictionary, marker_corners, marker_ids);
   std::vector<cv::Point2f> object;
   std::vector<cv::Point2f> pixels;
+  std::vector<double> sides_px;
   for (size_t m = 0; m < marker_ids.size(); ++m) {
     const auto where = std::find(board->ids.begin(), board->ids.end(), marker_ids[m]);
     if (where == board->ids.end()) continue;
     const auto& points = board->objPoints[static_cast<size_t>(where - board->ids.begin())];
-    for (int c = 0; c < 4; ++c) {
-      object.emplace_back(points[static_cast<size_t>(c)].x, points[static_cast<size_t>(c)].y);
-      pixels.push_back(marker_corners[m][static_cast<size_t>(c)]);
+    for (size_t c = 0; c < 4; ++c) {
+      object.emplace_back(points[c].x, points[c].y);
+      pixels.push_back(marker_corners[m][c]);
+      sides_px.push_back(cv::norm(marker_corners[m][c] - marker_corners[m][(c + 1) % 4]));
     }
   }
   if (object.size() < 16) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(sides_px.begin(), sides_px.begin() + static_cast<long>(sides_px.size() / 2),
+                   sides_px.end());
+  const double square_px = sides_px[sides_px.size() / 2] * spec.square_mm / spec.marker_mm;
   const cv::Mat h = cv::findHomography(object, pixels, 0);
   if (h.empty()) return std::numeric_limits<double>::infinity();
   std::vector<cv::Point2f> mapped;
@@ -191,7 +198,7 @@ double charuco_marker_homography_rms_px(const cv::Mat& image, const BoardSpec& s
     const cv::Point2f d = mapped[i] - pixels[i];
     sum += d.dot(d);
   }
-  return std::sqrt(sum / static_cast<double>(mapped.size()));
+  return std::sqrt(sum / static_cast<double>(mapped.size())) / square_px;
 }
 
 }  // namespace facetlab::calib

@@ -46,10 +46,12 @@ void refine_corners_from_prediction(const cv::Mat& image,
                                     BoardDetection* detection);
 
 // ChArUco: whether the markers found fit this board's layout. OpenCV 4.6 moved the
-// markers of boards with an even number of rows to the other squares; a board printed by
-// an older OpenCV or another tool then shows markers where this layout has none. Returns
-// the RMS (px) of a homography fitted to the marker corners by their ids: a few tenths of
-// a pixel for a matching board, many pixels for the other layout. NaN with < 4 markers.
-double charuco_marker_homography_rms_px(const cv::Mat& image, const BoardSpec& spec);
+// markers of boards with an even number of rows to other squares than older versions and
+// other generators use; such a print shows markers where this layout has none. Returns the
+// RMS of a homography fitted to the marker corners by their ids, in square sizes: a few
+// hundredths for a matching board (more under strong lens distortion, which a homography
+// does not model), several for another layout. detect_board rejects a view above 0.5.
+// NaN with fewer than 4 markers.
+double charuco_layout_misfit(const cv::Mat& image, const BoardSpec& spec);
 
 }  // namespace facetlab::calib

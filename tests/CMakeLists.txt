@@ -109,6 +109,7 @@ facetlab_test_binary(tools LINK facetlab_cli SOURCES
 add_dependencies(facetlab_tools_tests facetlab)
 facetlab_test_binary(calib LINK facetlab_calib facetlab_render SOURCES
   calibrate_cli_test.cc
+  charuco_layout_test.cc
   camera_io_test.cc
   intrinsics_test.cc
   screen_pose_test.cc
