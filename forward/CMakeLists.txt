@@ -11,10 +11,16 @@ add_library(facetlab_forward STATIC
   cuts/prism.cc
   cuts/round_brilliant.cc
   cuts/step_cut.cc
+  gear_tiers.cc
+  edge_rays.cc
   gemcad_asc.cc
+  gemcad_asc_writer.cc
   material.cc
   mesh_export.cc
+  narrow_facets.cc
   polygon2.cc
+  proportions.cc
+  protrusions.cc
   scene_json.cc
   stone.cc
   stone_file.cc

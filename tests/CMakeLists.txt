@@ -27,6 +27,9 @@ function(facetlab_test_binary folder)
                        PROPERTIES LABELS release_only)
 endfunction()
 
+facetlab_test_binary(util LINK facetlab_util SOURCES
+  provenance_test.cc
+  sha256_test.cc)
 facetlab_test_binary(forward LINK facetlab_forward SOURCES
   absorption_test.cc
   beam_split_random_test.cc
@@ -39,8 +42,10 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   cuts_step_test.cc
   cuts_symmetry_test.cc
   cuts_template_test.cc
+  edge_rays_test.cc
   exact_polygons.cc
   gemcad_asc_test.cc
+  gemcad_asc_writer_test.cc
   material_test.cc
   mesh_export_test.cc
   fresnel_test.cc
@@ -48,6 +53,8 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   optics_jet_test.cc
   optics_worked_example_test.cc
   polygon2_test.cc
+  proportions_test.cc
+  protrusions_test.cc
   ray_plane_test.cc
   scene_json_test.cc
   snell_test.cc
@@ -60,10 +67,13 @@ facetlab_test_binary(forward LINK facetlab_forward SOURCES
   tracer_test.cc)
 facetlab_test_binary(rig LINK facetlab_rig opencv_calib3d SOURCES
   camera_model_test.cc
+  protrusion_angles_test.cc
   rig_json_test.cc
   rig_maps_test.cc)
 facetlab_test_binary(render LINK facetlab_render opencv_calib3d SOURCES
+  beam_profile_test.cc
   board_renderer_test.cc
+  photo_classes_test.cc
   photo_renderer_test.cc)
 facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   background_test.cc
@@ -71,6 +81,7 @@ facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   deblend_test.cc
   detect_photo_test.cc
   gaussian_fit_test.cc
+  photo_classes_test.cc
   protrusions_test.cc
   rendered_photo_test.cc
   segmentation_test.cc
@@ -78,6 +89,7 @@ facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   trace_detector_test.cc)
 facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   beam_path_test.cc
+  chi_square_test.cc
   correspondence_test.cc
   cut_model_test.cc
   displacement_model_test.cc
@@ -85,6 +97,7 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   facet_search_test.cc
   facet_tiers_test.cc
   fit_json_test.cc
+  fit_status_test.cc
   flux_agreement_test.cc
   gated_assignment_test.cc
   held_parameters_test.cc
@@ -96,14 +109,20 @@ facetlab_test_binary(inverse LINK facetlab_inverse facetlab_render SOURCES
   vote_support_test.cc)
 facetlab_test_binary(tools LINK facetlab_cli SOURCES
   batch_cli_test.cc
+  cli_conventions_test.cc
   cli_test.cc
   file_names_test.cc
   fit_summary_test.cc
   manifest_csv_test.cc
+  numeric_options_test.cc
   polar_plot_test.cc
+  provenance_cli_test.cc
   reconstruct_command_test.cc
   render_command_test.cc
+  report_browser_test.cc
   report_html_test.cc
+  report_layers_test.cc
+  stone_show_test.cc
   trace_command_test.cc)
 # The CLI tests run the binary itself.
 add_dependencies(facetlab_tools_tests facetlab)

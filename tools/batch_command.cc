@@ -21,6 +21,8 @@
 
 #include "forward/stone_file.h"
 #include "rig/rig_json.h"
+#include "tools/command_options.h"
+#include "tools/command_provenance.h"
 #include "tools/fit_options.h"
 #include "tools/manifest_csv.h"
 #include "tools/reconstruct_job.h"
@@ -35,16 +37,19 @@ namespace fs = std::filesystem;
 struct BatchArguments {
   std::string manifest, rig, stone, out;
   int jobs = 1;
-  bool quiet = false;
+  double girdle_diameter_mm = forward::AscOptions{}.girdle_diameter_mm;
+  OutputStyle style;
   DetectionSettings detection;
   inverse::ReconstructOptions options;
+  const CLI::App* command = nullptr;  // for the provenance of each fitted stone
 };
 
 struct SampleOutcome {
-  bool ok = false;
+  bool ok = false;  // fitted and its files written (its status may still be unreliable)
+  std::string status = "failed";  // "ok", "unreliable" or "failed"
   double rms_px = NAN;
   std::vector<inverse::FittedParameter> parameters;
-  std::string error;  // one line, empty for an ok sample
+  std::string error;  // one line, empty for an ok sample: why it failed or is unreliable
   double time_s = 0.0;
 };
 
@@ -100,13 +105,16 @@ std::vector<ReconstructJob> plan_jobs(const BatchArguments& a,
     ReconstructJob job;
     job.photos = {photo};
     job.stone = stone;
+    job.girdle_diameter_mm = a.girdle_diameter_mm;
     job.detection = a.detection;
     job.options = a.options;
     job.report_title = "facetlab batch: sample " + sample.id + " (" + sample.photo + ")";
     jobs.push_back(std::move(job));
   }
   for (const std::string& rig : rigs) rig::read_rig_file(rig);
-  for (const std::string& stone : stones) forward::read_stone_file(stone);
+  forward::AscOptions asc;
+  asc.girdle_diameter_mm = a.girdle_diameter_mm;
+  for (const std::string& stone : stones) forward::read_stone_file(stone, asc);
   return jobs;
 }
 
@@ -125,10 +133,23 @@ void remove_outputs(const fs::path& sample_dir) {
   fs::remove(sample_dir / "report.html", ignored);
 }
 
-SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) {
+// The provenance of one sample's fitted stone: the batch's command and options, the
+// sample's own inputs (the manifest, its CAD, rig and photo, the mask).
+nlohmann::json sample_provenance(const BatchArguments& a, const ReconstructJob& job) {
+  std::vector<std::string> inputs = {a.manifest, job.stone};
+  for (const PhotoInput& photo : job.photos) {
+    inputs.push_back(photo.rig);
+    inputs.push_back(photo.path);
+  }
+  if (!a.detection.mask_path.empty()) inputs.push_back(a.detection.mask_path);
+  return command_provenance(*a.command, inputs);
+}
+
+SampleOutcome run_sample(const BatchArguments& a, ReconstructJob job, const fs::path& sample_dir) {
   const auto start = std::chrono::steady_clock::now();
   SampleOutcome outcome;
   try {
+    job.provenance = sample_provenance(a, job);
     const ReconstructJobOutput output = run_reconstruct_job(job);
     std::error_code ec;
     fs::create_directories(sample_dir, ec);
@@ -138,6 +159,9 @@ SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) 
     write_file_atomically((sample_dir / "fitted.json").string(), output.fitted_json);
     write_file_atomically((sample_dir / "report.html").string(), output.report_html);
     outcome.ok = true;
+    outcome.status = output.result.status;
+    for (const std::string& reason : output.result.status_reasons)
+      outcome.error += (outcome.error.empty() ? "" : " ") + one_line(reason);
     outcome.rms_px = output.result.rms_px;
     outcome.parameters = output.result.parameters;
   } catch (const std::exception& e) {
@@ -153,13 +177,14 @@ SampleOutcome run_sample(const ReconstructJob& job, const fs::path& sample_dir) 
   return outcome;
 }
 
-// "[3/20] sample_7: ok, rms 0.26 px, 1.1 s" or "[4/20] sample_8: failed, 0.0 s: reason".
+// "[3/20] sample_7: ok, rms 0.26 px, 1.1 s", "[5/20] sample_9: unreliable, rms 1.90 px,
+// 1.2 s: reasons" or "[4/20] sample_8: failed, 0.0 s: reason".
 std::string progress_line(std::size_t finished, std::size_t total, const std::string& id,
                           const SampleOutcome& outcome) {
   char numbers[96];
   if (outcome.ok)
-    std::snprintf(numbers, sizeof numbers, "ok, rms %.2f px, %.1f s", outcome.rms_px,
-                  outcome.time_s);
+    std::snprintf(numbers, sizeof numbers, "%s, rms %.2f px, %.1f s%s", outcome.status.c_str(),
+                  outcome.rms_px, outcome.time_s, outcome.error.empty() ? "" : ": ");
   else
     std::snprintf(numbers, sizeof numbers, "failed, %.1f s: ", outcome.time_s);
   return "[" + std::to_string(finished) + "/" + std::to_string(total) + "] " + id + ": " + numbers +
@@ -177,10 +202,10 @@ std::vector<SampleOutcome> run_samples(const BatchArguments& a,
   std::size_t finished = 0;
   auto worker = [&] {
     for (std::size_t i = next++; i < samples.size(); i = next++) {
-      outcomes[i] = run_sample(jobs[i], fs::path(a.out) / samples[i].id);
+      outcomes[i] = run_sample(a, jobs[i], fs::path(a.out) / samples[i].id);
       const std::lock_guard<std::mutex> lock(progress_mutex);
       ++finished;
-      if (!a.quiet)
+      if (!a.style.quiet)
         std::cerr << progress_line(finished, samples.size(), samples[i].id, outcomes[i])
                   << std::flush;
     }
@@ -223,7 +248,7 @@ std::string summary_csv(const std::vector<ManifestSample>& samples,
     const SampleOutcome& outcome = outcomes[i];
     std::map<std::string, double> value_of;
     for (const inverse::FittedParameter& p : outcome.parameters) value_of[p.name] = p.value;
-    out += csv_field(samples[i].id) + (outcome.ok ? ",ok," : ",failed,");
+    out += csv_field(samples[i].id) + "," + outcome.status + ",";
     out += outcome.ok ? number_text(outcome.rms_px) : "";
     for (const std::string& name : columns) {
       const auto it = value_of.find(name);
@@ -235,9 +260,6 @@ std::string summary_csv(const std::vector<ManifestSample>& samples,
 }
 
 void run_batch(const BatchArguments& a) {
-  check_fit_options(a.options, a.detection);
-  if (a.jobs < 1)
-    throw InputError(located("-j", std::to_string(a.jobs), "must be at least 1 (worker threads)"));
   const std::vector<ManifestSample> samples = read_manifest_file(a.manifest);
   const std::vector<ReconstructJob> jobs = plan_jobs(a, samples);
   prepare_out_dir(a.out);
@@ -245,18 +267,30 @@ void run_batch(const BatchArguments& a) {
   const std::vector<SampleOutcome> outcomes = run_samples(a, samples, jobs);
   const std::string summary_path = (fs::path(a.out) / "summary.csv").string();
   write_file_atomically(summary_path, summary_csv(samples, outcomes));
-  const auto failed =
-      std::count_if(outcomes.begin(), outcomes.end(), [](const SampleOutcome& o) { return !o.ok; });
-  char totals[96];
-  std::snprintf(totals, sizeof totals, "%zu ok, %zu failed, %.1f s",
-                samples.size() - static_cast<std::size_t>(failed), static_cast<std::size_t>(failed),
-                seconds_since(start));
-  std::cerr << "wrote " << summary_path << ": " << totals << "\n";
-  // The CLI turns any other exception into exit code 1 (tools/cli.cc).
-  if (failed > 0)
-    throw std::runtime_error("batch: " + std::to_string(failed) + " of " +
-                             std::to_string(samples.size()) + " samples failed (see " +
-                             summary_path + ")");
+  auto counted = [&outcomes](const char* status) {
+    return static_cast<std::size_t>(
+        std::count_if(outcomes.begin(), outcomes.end(),
+                      [status](const SampleOutcome& o) { return o.status == status; }));
+  };
+  const std::size_t ok = counted("ok"), unreliable = counted("unreliable"),
+                    failed = counted("failed");
+  char totals[128];
+  std::snprintf(totals, sizeof totals, "%zu ok, %zu unreliable, %zu failed, %.1f s", ok, unreliable,
+                failed, seconds_since(start));
+  print_summary(a.style, "wrote " + summary_path + ": " + totals + "\n",
+                {{"samples", samples.size()},
+                 {"ok", ok},
+                 {"unreliable", unreliable},
+                 {"failed", failed},
+                 {"time_s", seconds_since(start)},
+                 {"outputs", {summary_path}}});
+  // The CLI turns any other exception into exit code 1 (tools/cli.cc), as reconstruct does
+  // for a fit that is not ok.
+  if (ok < samples.size())
+    throw std::runtime_error("batch: " + std::to_string(samples.size() - ok) + " of " +
+                             std::to_string(samples.size()) + " samples not ok (" +
+                             std::to_string(unreliable) + " unreliable, " + std::to_string(failed) +
+                             " failed; see " + summary_path + ")");
 }
 
 }  // namespace
@@ -267,6 +301,7 @@ void add_batch_command(CLI::App& app) {
       "Reconstruct every sample of a manifest (one photo each) into DIR/<id>/fitted.json and "
       "report.html, and write DIR/summary.csv");
   auto a = std::make_shared<BatchArguments>();
+  a->command = command;
   command
       ->add_option("--manifest", a->manifest,
                    "CSV with a header: columns id,photo required (photo: a photo or a "
@@ -277,12 +312,14 @@ void add_batch_command(CLI::App& app) {
   command->add_option("--stone", a->stone,
                       "CAD stone (stone JSON or GemCad .asc) for the samples whose manifest row "
                       "names none");
-  command->add_option("--out", a->out, "Folder to write: summary.csv and one folder per sample")
+  command->add_option("--out,-o", a->out, "Folder to write: summary.csv and one folder per sample")
       ->required();
   command->add_option("-j,--jobs", a->jobs, "Samples reconstructed at once (worker threads)")
-      ->capture_default_str();
-  command->add_flag("--quiet", a->quiet, "No progress lines on stderr");
+      ->capture_default_str()
+      ->check(whole_number_between(1, 1024));
+  add_girdle_diameter_option(command, &a->girdle_diameter_mm);
   add_fit_options(command, &a->options, &a->detection);
+  add_output_flags(command, &a->style);
   command->callback([a] { run_batch(*a); });
 }
 

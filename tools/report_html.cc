@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,18 @@ std::string summary_html(const ReconstructResult& result) {
                    beyond_3_sigma(d.distance_mm, d.distance_sigma_mm);
   }
   std::string out = "<section id=\"summary\">\n<h2>Summary</h2>\n<table class=\"summary\">\n";
-  out += summary_row("RMS residual", fixed(result.rms_cad_px, 3) + " px (CAD) \u2192 " +
-                                         fixed(result.rms_px, 3) + " px (fitted)");
+  out += summary_row("RMS residual", result.matched > 0
+                                         ? fixed(result.rms_cad_px, 3) + " px (CAD) \u2192 " +
+                                               fixed(result.rms_px, 3) + " px (fitted)"
+                                         : std::string("none: nothing matched"));
+  const ChiSquareCheck& check = result.chi_square;
+  if (check.dof > 0)
+    out +=
+        summary_row("\u03c7\u00b2 / dof",
+                    fixed(check.chi2 / check.dof, 2) + " (" + std::to_string(check.dof) + " dof; " +
+                        (check.passed ? std::string("passed")
+                                      : "sigmas inflated \u00d7" + fixed(check.sigma_scale, 2)) +
+                        ")");
   out += summary_row("matched traces", std::to_string(result.matched) + " in " +
                                            std::to_string(result.photos.size()) + " photo(s)");
   out += summary_row("unmatched", std::to_string(result.unmatched_predicted) + " predicted, " +
@@ -46,12 +57,28 @@ std::string summary_html(const ReconstructResult& result) {
   out += summary_row("parameters", std::to_string(determined) + " determined by the photos, " +
                                        std::to_string(result.parameters.size() - determined) +
                                        " held at the CAD prior");
-  out += summary_row("facets beyond 3\u03c3", std::to_string(significant) + " of " +
-                                                  std::to_string(result.deviations.size()));
+  out += summary_row(
+      "differences from the CAD",
+      report::cad_difference_html(significant, static_cast<int>(result.deviations.size())));
   return out + "</table>\n</section>\n";
 }
 
-std::string photos_html(const ReconstructResult& result) {
+// The fit's status first: a fit that is not to be trusted says so, and why, in red.
+std::string status_html(const ReconstructResult& result) {
+  const char* kind = result.ok() ? "status-ok" : "status-unreliable";
+  std::string out = std::string("<section id=\"status\" class=\"") + kind +
+                    "\">\n<h2>Status: " + escaped(result.status) + "</h2>\n";
+  if (result.ok())
+    return out + "<p>The residuals agree with the detections' noise and every check passed.</p>\n" +
+           "</section>\n";
+  out += "<p>Do not use this fit as a measurement:</p>\n<ul id=\"status-reasons\">\n";
+  for (const std::string& reason : result.status_reasons)
+    out += "<li>" + escaped(reason) + "</li>\n";
+  return out + "</ul>\n</section>\n";
+}
+
+std::string photos_html(const ReconstructResult& result,
+                        const std::vector<std::string>& backgrounds) {
   std::string out = "<section id=\"photos\">\n<h2>Traces in the photos</h2>\n";
   if (result.photos.empty()) return out + "<p>No photos.</p>\n</section>\n";
   const double rms_px = report::residual_rms_px(result);
@@ -61,7 +88,14 @@ std::string photos_html(const ReconstructResult& result) {
     const Extent extent = report::overlay_extent(result, static_cast<int>(i));
     const double magnification =
         overlay_residual_magnification(rms_px, std::max(extent.width, extent.height));
-    out += "<figure>\n" + report::overlay_svg(result, static_cast<int>(i), extent, magnification);
+    report::OverlayLayers layers;
+    if (i < backgrounds.size()) layers.background_uri = backgrounds[i];
+    layers.background_id = "photo-" + std::to_string(i + 1);
+    const std::optional<Extent> crowded =
+        report::crowded_window(result, static_cast<int>(i), extent);
+    if (crowded) layers.zoom_marker = *crowded;
+    out += "<div class=\"plots\">\n<figure>\n" +
+           report::overlay_svg(result, static_cast<int>(i), extent, magnification, layers);
     out += "<figcaption>Photo " + std::to_string(i + 1) + " (" +
            (sized ? std::to_string(photo.image_width_px) + " \u00d7 " +
                         std::to_string(photo.image_height_px) + " px"
@@ -74,7 +108,11 @@ std::string photos_html(const ReconstructResult& result) {
            std::to_string(photo.predicted_fitted_px.size()) +
            " predicted by the fitted stone; lines run from each matched detection toward its "
            "fitted prediction, magnified \u00d7" +
-           fixed(magnification, 0) + ".</figcaption>\n</figure>\n";
+           fixed(magnification, 0) + "." +
+           (layers.background_uri.empty() ? "" : " Behind them the photo, as a negative.") +
+           "</figcaption>\n</figure>\n";
+    if (crowded) out += report::zoom_figure_html(result, static_cast<int>(i), *crowded, layers);
+    out += "</div>\n";
   }
   return out + "</section>\n";
 }
@@ -159,6 +197,7 @@ td.few-traces { background: #fff1c2; font-weight: bold; }
 tr.held td { color: #888; font-style: italic; }
 figure { margin: 1em 0; }
 svg.overlay { width: 100%; max-width: 50em; height: auto; border: 1px solid #ccc; }
+svg.overlay-zoom { width: 24em; height: auto; border: 2px dashed #e08a00; }
 svg.scatter { width: 26em; height: auto; }
 svg.histogram { width: 32em; height: auto; }
 svg text { font-family: sans-serif; font-size: 12px; fill: #333; }
@@ -167,6 +206,9 @@ svg text { font-family: sans-serif; font-size: 12px; fill: #333; }
 .key-cad { color: #888; }
 .key-fitted { color: #d62728; font-weight: bold; }
 ol#log { font-family: monospace; }
+#status.status-ok h2 { color: #1a7f37; }
+#status.status-unreliable { border: 2px solid #c00; padding: 0 1em; color: #c00; }
+#status.status-unreliable h2 { color: #c00; border-bottom-color: #c00; }
 )";
 
 }  // namespace
@@ -184,15 +226,16 @@ double overlay_residual_magnification(double rms_px, double image_size_px) {
   return std::clamp(nice, minimum, maximum);
 }
 
-std::string reconstruct_report_html(const ReconstructResult& result,
-                                    const std::string& title_text) {
+std::string reconstruct_report_html(const ReconstructResult& result, const std::string& title_text,
+                                    const std::vector<std::string>& photo_backgrounds) {
   const std::string title = title_text.empty() ? "facetlab reconstruction" : title_text;
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   out +=
       "<title>" + escaped(title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
   out += "<h1>" + escaped(title) + "</h1>\n";
+  out += status_html(result);
   out += summary_html(result);
-  out += photos_html(result);
+  out += photos_html(result, photo_backgrounds);
   out += residuals_html(result);
   out += deviations_html(result);
   out += parameters_html(result);
