@@ -10,10 +10,6 @@ namespace {
 
 using nlohmann::json;
 
-json number_or_null(double value) {
-  return std::isfinite(value) ? json(value) : json(nullptr);
-}
-
 json pixel_json(const Eigen::Vector2d& p) {
   return json::array({p.x(), p.y()});
 }

@@ -10,12 +10,6 @@ namespace {
 
 using nlohmann::json;
 
-// JSON has no NaN or infinity; nlohmann would print them as null anyway, but saying so
-// here keeps the in-memory document equal to what a reader will see.
-json number_or_null(double value) {
-  return std::isfinite(value) ? json(value) : json(nullptr);
-}
-
 json pixel_json(const Eigen::Vector2d& pixel) {
   return json::array({number_or_null(pixel.x()), number_or_null(pixel.y())});
 }

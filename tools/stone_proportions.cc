@@ -77,10 +77,6 @@ int digits_for(const std::string& proportion) {
              : (proportion.find("_deg") != std::string::npos ? 3 : 2);
 }
 
-nlohmann::json number_or_null(double value) {
-  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
-}
-
 }  // namespace
 
 std::optional<FitSigmas> read_fit_sigmas(const std::string& path, const forward::Stone& stone) {

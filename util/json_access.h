@@ -50,4 +50,8 @@ std::string dump_json(const nlohmann::json& document);
 
 nlohmann::json to_json(const Eigen::Vector3d& v);
 
+// `value`, or null when it is NaN or infinite: JSON has neither, and saying so here keeps
+// an in-memory document equal to what a reader will see.
+nlohmann::json number_or_null(double value);
+
 }  // namespace facetlab
