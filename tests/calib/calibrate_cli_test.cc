@@ -14,6 +14,8 @@
 #include "tests/tools/scratch_dir.h"
 #include "util/atomic_file.h"
 #include "util/json_access.h"
+#include "util/provenance.h"
+#include "util/sha256.h"
 
 namespace facetlab::calib {
 namespace {
@@ -34,14 +36,33 @@ class CalibrateCli : public test::ScratchDirTest {
   nlohmann::json read_json(const std::string& name) {
     return parse_json_text(read_text_file(path(name)), name);
   }
+  // `document`'s provenance names `command` and exactly `inputs`, each with the SHA-256 of
+  // its bytes hashed here.
+  static void expect_provenance(const nlohmann::json& document, const std::string& command,
+                                const std::vector<std::string>& inputs) {
+    ASSERT_TRUE(document.contains("provenance"));
+    const nlohmann::json& p = document["provenance"];
+    EXPECT_EQ(p["facetlab_version"], facetlab_version());
+    EXPECT_EQ(p["command"].get<std::string>().rfind("facetlab " + command + " ", 0), 0u)
+        << p["command"];
+    ASSERT_EQ(p["inputs"].size(), inputs.size()) << p["inputs"];
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      EXPECT_EQ(p["inputs"][i]["path"], inputs[i]);
+      EXPECT_EQ(p["inputs"][i]["sha256"], sha256_hex(read_text_file(inputs[i]))) << inputs[i];
+    }
+    EXPECT_TRUE(p["options"].contains("--board")) << p["options"];
+  }
 };
 
 TEST_F(CalibrateCli, IntrinsicsWritesACameraOnlyRigWithSigmas) {
   write_views(8);
   const auto run = facetlab("calibrate intrinsics --images '" + path("v*.png") +
-                            "' --board chessboard:9x6:20 --model 5 --out " + path("cam.json") +
-                            " --yaml " + path("cam.yaml"));
+                            "' --board chessboard:9x6:20 --model 5 -o " + path("cam.json") +
+                            " --yaml " + path("cam.yaml") + " --json --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.out;
+  // The summary on stdout is the calibration block, with the files written.
+  const nlohmann::json summary = nlohmann::json::parse(run.out);
+  EXPECT_EQ(summary["outputs"], nlohmann::json({path("cam.json"), path("cam.yaml")}));
   const rig::Camera camera = rig::read_camera_file(path("cam.json"));
   EXPECT_NEAR(camera.k_matrix(0, 0), 600, 3);
   const nlohmann::json doc = read_json("cam.json");
@@ -49,6 +70,10 @@ TEST_F(CalibrateCli, IntrinsicsWritesACameraOnlyRigWithSigmas) {
   EXPECT_EQ(doc["calibration"]["views"].size(), 8u);
   EXPECT_GT(doc["calibration"]["sigma"]["fx"].get<double>(), 0.0);
   EXPECT_EQ(doc["calibration"]["sigma"]["distortion"].size(), 5u);
+  EXPECT_EQ(summary["rms_px"], doc["calibration"]["rms_px"]);
+  std::vector<std::string> images;
+  for (int i = 0; i < 8; ++i) images.push_back(path("v" + std::to_string(10 + i) + ".png"));
+  expect_provenance(doc, "calibrate intrinsics", images);
   // The YAML export holds the same camera.
   EXPECT_EQ(read_camera_any(path("cam.yaml")).k_matrix, camera.k_matrix);
 }
@@ -100,9 +125,71 @@ TEST_F(CalibrateCli, ScreenWritesARigTheReaderAccepts) {
           .norm(),
       0.02);
   EXPECT_EQ(rig.screen.hole_radius_mm, 3.5);
-  EXPECT_GT(
-      read_json("rig.json")["calibration"]["screen"]["direction_sigma_deg"]["max"].get<double>(),
-      0.0);
+  const nlohmann::json doc = read_json("rig.json");
+  EXPECT_GT(doc["calibration"]["screen"]["direction_sigma_deg"]["max"].get<double>(), 0.0);
+  // Inputs in the order read: the camera, the placement, then the photo.
+  expect_provenance(doc, "calibrate screen",
+                    {path("cam.yaml"), path("placement.json"), path("screen.png")});
+  EXPECT_NE(run.out.find("wrote " + path("rig.json")), std::string::npos) << run.out;
+}
+
+// The conventions' usage errors come before any image is read: the glob here matches
+// nothing, and a bad option or a missing output folder is what is reported.
+TEST_F(CalibrateCli, OptionsAndOutputFoldersAreCheckedFirst) {
+  const std::string gone = path("no_such_folder");
+  const std::string images = " --images '" + path("none*.png") + "' --board chessboard:9x6:20";
+  const std::string screen = "calibrate screen --image " + path("none.png") +
+                             " --board chessboard:9x6:20 --camera " + path("none.json") +
+                             " --board-in-rig " + path("none_placement.json");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"calibrate intrinsics" + images + " -o " + gone + "/cam.json", gone + " does not exist"},
+      {"calibrate intrinsics" + images + " -o " + path("cam.json") + " --yaml " + gone + "/c.yaml",
+       gone + " does not exist"},
+      {"calibrate check" + images + " -o " + gone + "/check.json", gone + " does not exist"},
+      {screen + " -o " + gone + "/rig.json --hole-radius-mm 3 --laser-radius-mm 2",
+       gone + " does not exist"},
+      {"calibrate intrinsics" + images + " -o " + path("cam.json") + " --model 6", "--model"},
+      {"calibrate check" + images + " -o " + path("check.json") + " --model 12", "--model"},
+      {screen + " -o " + path("rig.json") + " --laser-radius-mm 2", "--hole-radius-mm"},
+      {screen + " -o " + path("rig.json") +
+           " --hole-radius-mm 3 --laser-radius-mm 2"
+           " --laser-direction 0 0 0",
+       "--laser-direction"},
+      {"calibrate intrinsics" + images + " -o " + path("cam.json") + " --quiet --verbose",
+       "--quiet"},
+  };
+  for (const auto& [line, named] : cases) {
+    const auto run = facetlab(line);
+    EXPECT_EQ(run.exit_code, 2) << line << ": " << run.out;
+    EXPECT_NE(run.out.find(named), std::string::npos) << line << ": " << run.out;
+    EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << line << ": " << run.out;
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir_));
+}
+
+TEST_F(CalibrateCli, MissingOrUnknownSubcommandIsAUsageError) {
+  const auto missing = facetlab("calibrate");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.out.find("missing command after 'calibrate'"), std::string::npos)
+      << missing.out;
+  const auto unknown = facetlab("calibrate intrinsic");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.out.find("unknown command 'calibrate intrinsic'"), std::string::npos)
+      << unknown.out;
+}
+
+// A truncated PNG among the board photos is one line naming it, not libpng's own output.
+TEST_F(CalibrateCli, TruncatedImageIsOneLine) {
+  write_views(1);
+  const std::string bytes = read_text_file(path("v10.png"));
+  write_file_atomically(path("v10.png"), bytes.substr(0, bytes.size() / 2));
+  const auto run = facetlab("calibrate intrinsics --images '" + path("v*.png") +
+                            "' --board chessboard:9x6:20 -o " + path("cam.json"));
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_EQ(run.out.rfind(path("v10.png") + ": ", 0), 0u) << run.out;
+  EXPECT_NE(run.out.find("truncated PNG"), std::string::npos) << run.out;
+  EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
+  EXPECT_FALSE(std::filesystem::exists(path("cam.json")));
 }
 
 }  // namespace

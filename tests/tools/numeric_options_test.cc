@@ -99,6 +99,11 @@ std::vector<NumericCase> all_cases() {
       {"render-board", "--blur-px", {"-1", "nan", "201"}, "2"},
       {"render-board", "--white-e", kNotPositive, "8000"},
       {"render-board", "--pose", {"0 0 nan 0 0", "0 inf 0 0 0", "0 0 100 10 -inf"}, "0 0 100 10 0"},
+      {"calibrate screen", "--hole-radius-mm", kNotPositive, "3.5"},
+      {"calibrate screen", "--laser-radius-mm", kNotPositive, "3"},
+      {"calibrate screen", "--wavelength-nm", {"0", "-1", "199", "2001", "nan", "inf"}, "532"},
+      {"calibrate screen", "--laser-direction", {"0 0 nan", "inf 0 0", "0 0 0"}, "0 0 -1"},
+      {"calibrate screen", "--laser-through", {"0 0 nan", "0 -inf 0", "abc 0 0"}, "0 0 5"},
       {"detect", "--gamma", {"0", "-1", "nan", "inf", "100"}, "2.2"},
       {"reconstruct", "--turn-deg", kNotFinite, "30"},
       {"batch", "--jobs", {"0", "-1", "1.5", "nan", "100000"}, "2"},
@@ -135,6 +140,10 @@ class NumericOptions : public facetlab::test::ScratchDirTest {
         {"render-board", "render-board --rig " + missing +
                              "_rig.json --board chessboard:9x6:5 -o " + path("b.png") +
                              " --truth " + path("b.json")},
+        {"calibrate screen",
+         "calibrate screen --image " + missing + ".png --board chessboard:9x6:20 --camera " +
+             missing + "_camera.json --board-in-rig " + missing + "_placement.json --rig " +
+             missing + "_rig.json -o " + path("rig.json")},
         {"detect",
          "detect --photo " + missing + ".png --rig " + missing + "_rig.json -o " + path("d.json")},
         {"reconstruct", "reconstruct --photo " + missing + ".png --rig " + missing +
