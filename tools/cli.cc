@@ -6,6 +6,7 @@
 #include <string>
 
 #include "tools/batch_command.h"
+#include "tools/calibrate_command.h"
 #include "tools/command_provenance.h"
 #include "tools/compare_command.h"
 #include "tools/detect_command.h"
@@ -64,6 +65,7 @@ void add_commands(CLI::App& app) {
   add_trace_command(app);
   add_render_command(app);
   add_detect_command(app);
+  add_calibrate_command(app);
   add_reconstruct_command(app);
   add_batch_command(app);
   add_compare_command(app);
