@@ -23,6 +23,7 @@
 #include "rig/rig_json.h"
 #include "tools/command_options.h"
 #include "tools/command_provenance.h"
+#include "tools/elapsed.h"
 #include "tools/fit_options.h"
 #include "tools/manifest_csv.h"
 #include "tools/reconstruct_job.h"
@@ -52,10 +53,6 @@ struct SampleOutcome {
   std::string error;  // one line, empty for an ok sample: why it failed or is unreliable
   double time_s = 0.0;
 };
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // A message as one CSV cell and one stderr line: line breaks become spaces.
 std::string one_line(std::string message) {

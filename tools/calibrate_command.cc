@@ -23,6 +23,7 @@
 #include "rig/rig_json.h"
 #include "tools/command_options.h"
 #include "tools/command_provenance.h"
+#include "tools/elapsed.h"
 #include "tools/file_names.h"
 #include "tools/report_format.h"
 #include "util/atomic_file.h"
@@ -64,10 +65,6 @@ std::vector<calib::NamedImage> read_images(const std::vector<std::string>& paths
   std::vector<calib::NamedImage> images;
   for (const std::string& path : paths) images.push_back({path, read_image(path)});
   return images;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 const char* const kBoardHelp =

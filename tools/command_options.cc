@@ -22,7 +22,7 @@ bool parse_number(const std::string& text, double* value) {
   return *end == '\0';
 }
 
-std::string number_text(double value) {
+std::string value_text(double value) {
   std::ostringstream out;
   out << value;
   return out.str();
@@ -56,12 +56,12 @@ CLI::Validator non_negative_number() {
 
 CLI::Validator number_between(double low, double high) {
   return numeric([low, high](double v) { return v >= low && v <= high; },
-                 "a number in [" + number_text(low) + ", " + number_text(high) + "]");
+                 "a number in [" + value_text(low) + ", " + value_text(high) + "]");
 }
 
 CLI::Validator number_above_up_to(double low, double high) {
   return numeric([low, high](double v) { return v > low && v <= high; },
-                 "a number in (" + number_text(low) + ", " + number_text(high) + "]");
+                 "a number in (" + value_text(low) + ", " + value_text(high) + "]");
 }
 
 CLI::Validator whole_number_between(long long low, long long high) {

@@ -135,4 +135,10 @@ inline std::vector<double> true_intrinsics(const rig::Camera& camera, int coeffi
   return v;
 }
 
+// The 9x6 chessboard of 20 mm squares the intrinsics tests photograph.
+inline const render::BoardSpec& chessboard() {
+  static const render::BoardSpec spec = render::parse_board_spec("chessboard:9x6:20");
+  return spec;
+}
+
 }  // namespace facetlab::calib::testing

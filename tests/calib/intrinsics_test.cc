@@ -11,16 +11,12 @@
 namespace facetlab::calib {
 namespace {
 
+using testing::chessboard;
 using testing::images_of;
 using testing::random_views;
 using testing::render_view;
 using testing::small_camera;
 using testing::true_intrinsics;
-
-const render::BoardSpec& chessboard() {
-  static const render::BoardSpec spec = render::parse_board_spec("chessboard:9x6:20");
-  return spec;
-}
 
 // The detected corners' error against the renderer's true corners, per coordinate: the
 // corner noise that an honest calibration's residual sigma must match.

@@ -7,13 +7,9 @@
 namespace facetlab::calib {
 namespace {
 
+using testing::chessboard;
 using testing::images_of;
 using testing::random_views;
-
-const render::BoardSpec& chessboard() {
-  static const render::BoardSpec spec = render::parse_board_spec("chessboard:9x6:20");
-  return spec;
-}
 
 TEST(SplitCheck, AGoodSetPasses) {
   const auto views = random_views(testing::small_camera(), chessboard(), 14, 21);

@@ -20,7 +20,7 @@
 namespace facetlab::forward {
 namespace {
 
-std::string trichecker_bytes() {
+std::string trichecker_file_bytes() {
   std::ifstream in(std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc",
                    std::ios::binary);
   std::ostringstream out;
@@ -88,7 +88,7 @@ void expect_same_planes(const Stone& a, const Stone& b, double normal_rad, doubl
 }
 
 TEST(GemcadAscWriter, TricheckerTiersAreTheDesignersOwn) {
-  const std::string original = trichecker_bytes();
+  const std::string original = trichecker_file_bytes();
   const std::string written = write_asc(read_asc(original, 10.0));
   const std::vector<TierRecord> want = tier_records(original);
   const std::vector<TierRecord> got = tier_records(written);
@@ -111,7 +111,7 @@ TEST(GemcadAscWriter, TricheckerTiersAreTheDesignersOwn) {
 }
 
 TEST(GemcadAscWriter, TricheckerReadsBackWithinThePrintedPrecision) {
-  const Stone stone = read_asc(trichecker_bytes(), 7.5);
+  const Stone stone = read_asc(trichecker_file_bytes(), 7.5);
   const Stone back = read_asc(write_asc(stone), 7.5);
   // Normals: angle 5e-7 deg and index 5e-7 tooth (1.9e-6 deg) rounding; distances 5e-9 of
   // the radius, plus the same again through the girdle scale the reader recomputes.

@@ -96,16 +96,16 @@ void expect_same_solid(const std::vector<Facet>& facets, const Eigen::Vector3d& 
     EXPECT_LE(nearest_mm(c, g.vertices_in_stone), tolerance_mm);
 }
 
-Facet facet(const std::string& name, const Eigen::Vector3d& normal, double distance_mm) {
+Facet side_facet(const std::string& name, const Eigen::Vector3d& normal, double distance_mm) {
   return {name, "side", normal.normalized(), distance_mm};
 }
 
-std::vector<Facet> cube(double half_side_mm) {
+std::vector<Facet> numbered_cube(double half_side_mm) {
   std::vector<Facet> f;
   for (int axis = 0; axis < 3; ++axis)
     for (int sign : {1, -1})
-      f.push_back(
-          facet("c" + std::to_string(f.size()), sign * Eigen::Vector3d::Unit(axis), half_side_mm));
+      f.push_back(side_facet("c" + std::to_string(f.size()), sign * Eigen::Vector3d::Unit(axis),
+                             half_side_mm));
   return f;
 }
 
@@ -132,10 +132,10 @@ TEST(StoneGeometryAgainstCgal, RandomStones) {
   std::normal_distribution<double> gauss;
   std::uniform_real_distribution<double> distance(0.8, 1.2);
   for (int trial = 0; trial < 10; ++trial) {
-    std::vector<Facet> f = cube(1.5);
+    std::vector<Facet> f = numbered_cube(1.5);
     for (int k = 0; k < 30; ++k)
-      f.push_back(facet("r" + std::to_string(k),
-                        Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)), distance(rng)));
+      f.push_back(side_facet("r" + std::to_string(k),
+                             Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)), distance(rng)));
     expect_same_solid(f, Eigen::Vector3d::Zero(), "random " + std::to_string(trial));
   }
 }
@@ -143,12 +143,12 @@ TEST(StoneGeometryAgainstCgal, RandomStones) {
 // A copy of a facet, planes touching the solid along an edge and at a corner, one missing
 // it, a nearly parallel pair, and a solid that does not contain the origin.
 TEST(StoneGeometryAgainstCgal, CopiesTouchingPlanesSliversAndAnOffsetSolid) {
-  std::vector<Facet> f = cube(1.0);
-  f.push_back(facet("copy_of_c0", Eigen::Vector3d::UnitX(), 1.0));
-  f.push_back(facet("edge_touch", Eigen::Vector3d(1, 1, 0), std::sqrt(2.0)));
-  f.push_back(facet("corner_touch", Eigen::Vector3d(1, 1, 1), std::sqrt(3.0)));
-  f.push_back(facet("far", Eigen::Vector3d::UnitY(), 5.0));
-  f.push_back(facet("almost_top", Eigen::Vector3d(std::sin(1e-9), 0, std::cos(1e-9)), 1.0));
+  std::vector<Facet> f = numbered_cube(1.0);
+  f.push_back(side_facet("copy_of_c0", Eigen::Vector3d::UnitX(), 1.0));
+  f.push_back(side_facet("edge_touch", Eigen::Vector3d(1, 1, 0), std::sqrt(2.0)));
+  f.push_back(side_facet("corner_touch", Eigen::Vector3d(1, 1, 1), std::sqrt(3.0)));
+  f.push_back(side_facet("far", Eigen::Vector3d::UnitY(), 5.0));
+  f.push_back(side_facet("almost_top", Eigen::Vector3d(std::sin(1e-9), 0, std::cos(1e-9)), 1.0));
   expect_same_solid(f, Eigen::Vector3d::Zero(), "cube");
   const Eigen::Vector3d offset_mm(5, -3, 2);
   for (Facet& facet_i : f) facet_i.distance_mm += facet_i.normal_in_stone.dot(offset_mm);

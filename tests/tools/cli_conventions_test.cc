@@ -22,6 +22,7 @@
 #include "tests/tools/run_cli.h"
 #include "tests/tools/run_in_process.h"
 #include "tests/tools/scratch_dir.h"
+#include "tests/tools/testdata_paths.h"
 #include "tools/cli.h"
 
 namespace {
@@ -34,8 +35,8 @@ using facetlab::test::words_of;
 
 const std::string kPrismScene =
     std::string(FACETLAB_SOURCE_DIR) + "/testdata/scenes/prism_example.json";
-const std::string kDesign = std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc";
-const std::string kPlaneRig = std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json";
+using facetlab::test::kDesign;
+using facetlab::test::kPlaneRig;
 
 struct Command {
   std::string path;  // "stone make"

@@ -3,6 +3,7 @@
 
 #include "tests/tools/run_cli.h"
 #include "tests/tools/scratch_dir.h"
+#include "tests/tools/testdata_paths.h"
 
 #include <sys/wait.h>
 #include <algorithm>
@@ -27,7 +28,7 @@ class Cli : public facetlab::test::ScratchDirTest {
   }
 };
 
-const std::string kDesign = std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc";
+using facetlab::test::kDesign;
 
 TEST_F(Cli, HelpAndVersion) {
   const CliRun help = facetlab("--help");

@@ -13,6 +13,7 @@
 #include "rig/rig_json.h"
 #include "tests/tools/run_cli.h"
 #include "tests/tools/scratch_dir.h"
+#include "tests/tools/testdata_paths.h"
 #include "util/atomic_file.h"
 #include "util/provenance.h"
 #include "util/sha256.h"
@@ -24,8 +25,8 @@ using facetlab::test::facetlab;
 
 const std::string kSource = FACETLAB_SOURCE_DIR;
 const std::string kDemo = kSource + "/testdata/demo/";
-const std::string kPlaneRig = kSource + "/testdata/rigs/lab_plane.json";
-const std::string kDesign = kSource + "/testdata/trichecker12.asc";
+using facetlab::test::kDesign;
+using facetlab::test::kPlaneRig;
 const std::string kPrismScene = kSource + "/testdata/scenes/prism_example.json";
 
 class ProvenanceCli : public facetlab::test::ScratchDirTest {

@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 #include "tests/tools/run_cli.h"
+#include "tests/tools/testdata_paths.h"
 
 #include <array>
 #include <cstdio>
@@ -33,7 +34,7 @@ std::string read_bytes(const std::string& path) {
   return out.str();
 }
 
-const std::string kPlaneRig = std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_plane.json";
+using facetlab::test::kPlaneRig;
 const std::string kSphereRig = std::string(FACETLAB_SOURCE_DIR) + "/testdata/rigs/lab_sphere.json";
 
 // The shipped rig with a camera of a quarter of the resolution (same field of view), so the

@@ -10,13 +10,14 @@
 
 #include "tests/tools/run_cli.h"
 #include "tests/tools/scratch_dir.h"
+#include "tests/tools/testdata_paths.h"
 
 namespace {
 
 using facetlab::test::CliRun;
 using facetlab::test::facetlab;
 
-const std::string kDesign = std::string(FACETLAB_SOURCE_DIR) + "/testdata/trichecker12.asc";
+using facetlab::test::kDesign;
 constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
 
 class StoneShow : public facetlab::test::ScratchDirTest {

@@ -19,12 +19,12 @@ double angle_difference_deg(double a_rad, double b_rad) {
   return std::fabs(d) * 180 / M_PI;
 }
 
-struct Scene {
+struct StreakScene {
   std::vector<Spot> spots;
   std::vector<Streak> streaks;
 };
 
-DetectionResult detect_scene(const Camera& c, const Scene& scene, std::uint32_t seed) {
+DetectionResult detect_scene(const Camera& c, const StreakScene& scene, std::uint32_t seed) {
   const cv::Mat stored =
       testing::expose(c, testing::expected_electrons(c, scene.spots, scene.streaks), seed);
   DetectOptions options;
@@ -55,7 +55,7 @@ TEST(Protrusions, DirectionsWithinThreeDegrees) {
   const double noise = testing::background_noise_e(c);
   const double bright = 3 * 65535 / testing::peak_e({0, 0, 1.0, 1.8});
   const double medium = 200 * noise / testing::peak_e({0, 0, 1.0, 1.5});
-  Scene scene;
+  StreakScene scene;
   struct Case {
     double u, v;
     std::vector<double> angles_deg;
@@ -114,7 +114,7 @@ TEST(Protrusions, StrengthScalesWithStreak) {
   const double flux = 300 * noise / testing::peak_e({0, 0, 1.0, 1.5});
   double previous = 0;
   for (double peak : {0.0, 10.0, 20.0}) {
-    Scene scene;
+    StreakScene scene;
     scene.spots.push_back({80.4, 79.6, flux, 1.5});
     if (peak > 0) scene.streaks.push_back({80.4, 79.6, 1.0, peak * noise, 12, 1.2});
     const auto result = detect_scene(c, scene, 40);
