@@ -255,7 +255,6 @@ void add_show(CLI::App& stone) {
   auto file = std::make_shared<std::string>();
   auto girdle = std::make_shared<double>(forward::AscOptions{}.girdle_diameter_mm);
   auto style = std::make_shared<OutputStyle>();
-  auto as_json = &style->json;
   show->add_option("file", *file, "Stone JSON or GemCad .asc")->required();
   add_girdle_diameter_option(show, girdle.get());
   add_output_flags(show, style.get());
@@ -275,7 +274,7 @@ void add_show(CLI::App& stone) {
     const auto tiers = forward::gear_tiers(s, tier_options, "--gear " + std::to_string(*gear));
     const StoneProportionsReport proportions =
         stone_proportions_report(s, geometry, *file, *tolerances);
-    if (*as_json) {
+    if (style->json) {
       nlohmann::json document = summary_json(summary);
       document["facet_table"] = facet_table_json(tiers, *gear);
       document["proportions"] = proportions.json;
