@@ -9,7 +9,7 @@ option(FACETLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 # Off by default so that a newer compiler's new warnings do not stop a user's build;
 # scripts/build (and so scripts/test and CI) turns it on.
 option(FACETLAB_WERROR "Treat compiler warnings in facetlab's own code as errors" OFF)
-# A unity build compiles a third less (docs/performance.md, "Build time"); scripts/build
+# A unity build takes a third less compile CPU (docs/performance.md, "Build time"); scripts/build
 # turns it on. The sanitizer build in scripts/test leaves it off, so every file still
 # compiles on its own includes.
 option(FACETLAB_UNITY_BUILD "Compile each target's sources in batches of six" OFF)

@@ -77,17 +77,6 @@ void check_photo_arguments(const std::string& out_path, const std::string& truth
   }
 }
 
-// Checked before tracing, so that no work is wasted on arguments that cannot succeed (the
-// numeric ranges are checked when the options are parsed).
-void check_arguments(const RenderArguments& a) {
-  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
-  render::parse_beam_profile(a.beam_profile, "--beam-profile");
-  if (a.saturate_fraction > 0 && a.peak_fraction > 0) {
-    throw InputError(located("--saturate-fraction", std::to_string(a.saturate_fraction),
-                             "choose one of --auto-exposure and --saturate-fraction"));
-  }
-}
-
 // The photo of the camera's size that --mask names; one convention with detect's --mask:
 // black (0) pixels are occluded, any other value is seen. Returned as 0 / 255.
 cv::Mat read_mask(const std::string& path, const rig::Camera& camera) {
@@ -115,7 +104,10 @@ std::string encode_png(const cv::Mat& image, const std::string& path) {
 
 void run_render(const RenderArguments& arguments) {
   RenderArguments a = arguments;
-  check_arguments(a);
+  // Checked before any file is read (the numeric ranges and the exposure options' conflicts
+  // when the options are parsed).
+  check_photo_arguments(a.out_path, a.truth_path, a.sensor, a.noise);
+  a.profile.kind = render::parse_beam_profile(a.beam_profile, "--beam-profile");
   a.sensor.noise = a.noise == "on";
   render::validate_sensor(a.sensor);
   const rig::Rig rig = rig::read_rig_file(a.rig_path);
@@ -126,7 +118,6 @@ void run_render(const RenderArguments& arguments) {
   const forward::Stone stone = forward::read_stone_file(a.stone_path, asc);
   const forward::Scene scene =
       a.scene_path.empty() ? rig::scene_for_rig(rig) : forward::read_scene_file(a.scene_path);
-  a.profile.kind = render::parse_beam_profile(a.beam_profile, "--beam-profile");
   forward::TraceOptions trace_options;
   trace_options.record_tree = a.profile.kind != render::BeamProfileKind::kFlatTop;
   const forward::TraceResult result = forward::trace_scene(stone, scene, trace_options);
@@ -277,19 +268,21 @@ void add_render_command(CLI::App& app) {
   CLI::Option* exposure = render->add_option("--exposure-s", s.exposure_s, "Exposure time, s")
                               ->capture_default_str()
                               ->check(positive_number());
-  render
-      ->add_option("--auto-exposure", a->peak_fraction,
-                   "Instead of --exposure-s: expose so that the brightest pixel collects this "
-                   "fraction of the full well (e.g. 0.8; > 1 saturates), dimensionless")
-      ->check(number_above_up_to(0, 100))
-      ->excludes(exposure);
+  CLI::Option* auto_exposure =
+      render
+          ->add_option("--auto-exposure", a->peak_fraction,
+                       "Instead of --exposure-s: expose so that the brightest pixel collects this "
+                       "fraction of the full well (e.g. 0.8; > 1 saturates), dimensionless")
+          ->check(number_above_up_to(0, 100))
+          ->excludes(exposure);
   render
       ->add_option("--saturate-fraction", a->saturate_fraction,
                    "Instead of --exposure-s and --auto-exposure: expose so that this fraction of "
                    "the visible traces saturate (e.g. 0.7, as lab photos of faint beams are), "
                    "dimensionless")
       ->check(number_above_up_to(0, 1))
-      ->excludes(exposure);
+      ->excludes(exposure)
+      ->excludes(auto_exposure);
   render
       ->add_option("--gain-e-per-j", s.gain_e_per_j,
                    "Photo-electrons per joule of beam energy on the screen, e-/(W s)")

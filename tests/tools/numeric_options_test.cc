@@ -214,6 +214,8 @@ TEST_F(NumericOptions, TableCoversEveryOption) {
 TEST_F(NumericOptions, ConflictingPairsAreUsageErrors) {
   const std::vector<std::string> conflicts = {
       base_line("render") + " --exposure-s 0.01 --auto-exposure 0.8",
+      base_line("render") + " --exposure-s 0.01 --saturate-fraction 0.7",
+      base_line("render") + " --auto-exposure 0.8 --saturate-fraction 0.7",
       base_line("stone make") + " --material lead_crystal --refractive-index 1.7",
       base_line("render") + " --bits 8 --black-level-dn 300",
       base_line("trace") + " --quiet --verbose",
