@@ -155,11 +155,13 @@ Eigen::Vector3d linearised_exit_direction(const ProtrusionSetup& setup, const Ex
 
 // The edge's flux per radian of turn, up to a constant: radius of curvature (width per
 // radian) x projected width (cos of incidence on the local normal) x Fresnel factors.
+// `normal` is the edge's normal at the turn alpha, turn.normal(alpha).
 double flux_per_turn(const EdgeProfile& profile, const EdgeTurn& turn, double alpha,
-                     const Eigen::Vector3d& incoming, double fresnel) {
+                     const Eigen::Vector3d& normal, const Eigen::Vector3d& incoming,
+                     double fresnel) {
   const double s = turn.turn_rad > 0 ? alpha / turn.turn_rad : 0.0;
   const double radius = edge_radius_mm(profile.radius_mm, profile.curvature_per_mm, s);
-  return radius * std::abs(turn.normal(alpha).dot(incoming)) * fresnel;
+  return radius * std::abs(normal.dot(incoming)) * fresnel;
 }
 
 std::optional<Eigen::Vector3d> screen_point(const Screen& screen, const Eigen::Vector3d& p,
@@ -179,8 +181,8 @@ void add_curve(const ProtrusionSetup& setup, const ExitPath& exit, const EdgePro
   out->curve.reserve(static_cast<size_t>(samples) + 1);
   for (int i = 0; i <= samples; ++i) {
     const double alpha = turn.turn_rad * i / samples;
-    const EdgeRayResult ray =
-        follow_edge_ray(setup, exit, incoming, turn.normal(alpha), step, other, apex);
+    const Eigen::Vector3d normal = turn.normal(alpha);  // one sincos per edge ray
+    const EdgeRayResult ray = follow_edge_ray(setup, exit, incoming, normal, step, other, apex);
     if (!ray.reached) {
       out->end = ray.stop;
       break;
@@ -191,7 +193,7 @@ void add_curve(const ProtrusionSetup& setup, const ExitPath& exit, const EdgePro
     const Eigen::Vector3d p_rig =
         setup.rig_from_stone * ray.point_in_stone + setup.rig_from_stone_t_mm;
     point.screen_in_rig = screen_point(*setup.screen, p_rig, point.direction_in_rig);
-    const double flux = flux_per_turn(profile, turn, alpha, incoming, ray.flux_fraction);
+    const double flux = flux_per_turn(profile, turn, alpha, normal, incoming, ray.flux_fraction);
     if (i == 0) flux_at_start = flux;
     point.flux_rel = flux_at_start > 0 ? flux / flux_at_start : 0.0;
     out->end_turn_rad = alpha;
