@@ -83,6 +83,7 @@ facetlab_test_binary(vision LINK facetlab_vision facetlab_render SOURCES
   detect_photo_test.cc
   gaussian_fit_test.cc
   photo_classes_test.cc
+  png_structure_test.cc
   protrusions_test.cc
   rendered_photo_test.cc
   segmentation_test.cc

@@ -39,6 +39,7 @@ bool is_png(const std::string& bytes) {
 }
 
 void check_png_structure(const std::string& bytes, const std::string& name) {
+  if (!is_png(bytes)) throw InputError(located(name, "byte 0", "not a PNG: no PNG signature"));
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
   std::size_t at = kSignatureSize;
   while (true) {

@@ -11,8 +11,8 @@ namespace facetlab::vision {
 // Whether `bytes` start with the PNG signature.
 bool is_png(const std::string& bytes);
 
-// Throws InputError naming `name` unless every chunk of the PNG in `bytes` is whole, its CRC
-// right, and the file ends with IEND (PNG spec, 5.3-5.6).
+// Throws InputError naming `name` unless `bytes` start with the PNG signature, every chunk
+// is whole, its CRC right, and the file ends with IEND (PNG spec, 5.3-5.6).
 void check_png_structure(const std::string& bytes, const std::string& name);
 
 }  // namespace facetlab::vision
