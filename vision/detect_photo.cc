@@ -107,7 +107,6 @@ DetectPhotoResult detect_photo(const DetectPhotoRequest& request, const rig::Rig
   if (!options.hole) options.hole = hole_in_pixels(rig);
 
   DetectPhotoResult out;
-  options.max_saturated_fraction = request.max_saturated_fraction;
   out.detections = detect_traces(std::move(linear), options);
   if (!out.detections.refusal.empty()) {
     throw InputError(located(request.photo_name, "", out.detections.refusal));

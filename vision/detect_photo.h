@@ -22,10 +22,8 @@ struct DetectPhotoRequest {
   std::string mask_bytes;  // empty: no mask; black (0) mask pixels are ignored, others used
   std::string mask_name;
   Linearisation linearisation;
-  DetectOptions detect;
+  DetectOptions detect;  // its max_saturated_fraction refuses an over-exposed photo
   ProtrusionOptions protrusions;
-  // Most pixels saturated: the photo says nothing about the traces.
-  double max_saturated_fraction = 0.5;
 };
 
 struct DetectPhotoResult {

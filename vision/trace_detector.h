@@ -61,7 +61,8 @@ struct DetectOptions {
   // Bounded work: a photo with more of its pixels saturated, or standing above the grow
   // threshold, is refused (DetectionResult::refusal) before any per-trace work. Real
   // screen photos have traces on a few per cent of the pixels; a photo whose noise the
-  // background model misjudges (noise clipped at black, say) would flag most of them.
+  // background model misjudges (noise clipped at black, say) would flag most of them; with
+  // most pixels saturated the photo says nothing about the traces.
   double max_saturated_fraction = 0.5;
   double max_signal_fraction = 0.25;
   // Larger components are measured whole, without splitting them into touching traces
