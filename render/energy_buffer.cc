@@ -28,13 +28,13 @@ std::vector<double> discrete_gaussian_kernel(double sigma_px) {
   // T(n) ~ (t / 2)^n / n! far out: 10 more taps keep the variance exact to 1e-12.
   const int radius = static_cast<int>(std::ceil(4.0 * sigma_px)) + 10;
   std::vector<double> kernel(2 * radius + 1);
-  double sum = 0;
-  for (int i = -radius; i <= radius; ++i) {
-    // exp(-t) I_n(t); finite for the sharp path's sigmas (< 1 px, photo_renderer.cc).
-    const double weight = std::exp(-t) * std::cyl_bessel_i(static_cast<double>(std::abs(i)), t);
-    kernel[i + radius] = weight;
-    sum += weight;
+  for (int n = 0; n <= radius; ++n) {
+    // exp(-t) I_n(t), even in n; finite for the sharp path's sigmas (< 1 px, photo_renderer.cc).
+    kernel[radius + n] = kernel[radius - n] =
+        std::exp(-t) * std::cyl_bessel_i(static_cast<double>(n), t);
   }
+  double sum = 0;
+  for (double weight : kernel) sum += weight;
   for (double& weight : kernel) weight /= sum;
   return kernel;
 }
@@ -57,18 +57,14 @@ void clip_half_plane(const Polygon& in, int axis, double limit, double sign, Pol
   }
 }
 
-// Area and first moment (sum of area x centroid) of a simple polygon.
-double polygon_area_moment(const Polygon& polygon, Eigen::Vector2d* moment) {
+// Signed area of a simple polygon (shoelace; positive counter-clockwise).
+double polygon_area(const Polygon& polygon) {
   double twice_area = 0;
-  Eigen::Vector2d m = Eigen::Vector2d::Zero();
   for (size_t k = 0; k < polygon.size(); ++k) {
     const Eigen::Vector2d& p = polygon[k];
     const Eigen::Vector2d& q = polygon[(k + 1) % polygon.size()];
-    const double cross = p.x() * q.y() - q.x() * p.y();
-    twice_area += cross;
-    m += cross * (p + q);
+    twice_area += p.x() * q.y() - q.x() * p.y();
   }
-  if (moment) *moment = m / 6.0;
   return 0.5 * twice_area;
 }
 
@@ -77,7 +73,7 @@ double polygon_area_moment(const Polygon& polygon, Eigen::Vector2d* moment) {
 double area_splat(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
                   double energy, LocalBuffer* buffer, Eigen::Vector2d* moment_error_px) {
   Polygon triangle = {a, b, c};
-  double area = polygon_area_moment(triangle, nullptr);
+  double area = polygon_area(triangle);
   if (area < 0) {
     std::swap(triangle[1], triangle[2]);
     area = -area;
@@ -108,7 +104,7 @@ double area_splat(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eige
       clip_half_plane(column, 1, v - 0.5, -1.0, &scratch);
       clip_half_plane(scratch, 1, v + 0.5, 1.0, &piece);
       if (piece.size() < 3) continue;
-      const double share = energy * polygon_area_moment(piece, nullptr) / area;
+      const double share = energy * polygon_area(piece) / area;
       if (!(share > 0)) continue;
       buffer->at(u, v) += share;
       landed += share;

@@ -113,9 +113,10 @@ void render_trace(const Rig& rig, const Projector& projector,
         weighted_flux_w += e;
         return;  // stays "outside"
       }
-      e *= profile.weight_at((a.screen + b.screen + c.screen) / 3.0);
+      const Vector3d screen_centroid = (a.screen + b.screen + c.screen) / 3.0;
+      e *= profile.weight_at(screen_centroid);
       weighted_flux_w += e;
-      if (in_screen_hole(rig.screen, (a.screen + b.screen + c.screen) / 3.0)) {
+      if (in_screen_hole(rig.screen, screen_centroid)) {
         trace.hole_w += e;
         return;
       }
