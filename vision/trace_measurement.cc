@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "vision/gaussian_fit.h"
 
@@ -21,30 +22,37 @@ Trace measure_single(const Planes& planes, const TraceImage& image, const Region
   // The last resort first: every estimate below starts from it and falls back to it.
   const Trace t = region_trace(planes, summary, pixels);
   const double radius = moments_radius(summary, margin_px, t.saturated);
+  // The windowed moments from t, when they succeed and are plausible.
+  auto moments = [&](bool keep_clipped) -> std::optional<Trace> {
+    Trace trial = t;
+    if (!windowed_moments(planes, image, radius, &trial, keep_clipped) ||
+        !plausible(trial, summary)) {
+      return std::nullopt;
+    }
+    return trial;
+  };
   if (t.saturated) {
     // A saturated trace is mostly a clipped flat top with hard, blurred edges: its
     // moments, clipped pixels included, sit where its light is. The Gaussian flank fit
     // is the fallback, kept only when its result is plausible.
     // The clipped pixels hide the flux: the fit's model fills them in where it is
     // plausible, else the clipped sum stands (a lower bound).
-    Trace fitted = t;
-    const bool fit_ok =
-        fit_saturated(planes, image, summary, pixels, &fitted) && plausible(fitted, summary);
-    Trace trial = t;
-    if (windowed_moments(planes, image, radius, &trial, true) && plausible(trial, summary)) {
-      trial.method = CentroidMethod::kSaturatedMoments;
-      if (fit_ok && fitted.flux > trial.flux) {
-        trial.flux = fitted.flux;
-        trial.flux_sigma = fitted.flux_sigma;
-        trial.peak_snr = fitted.peak_snr;
-      }
-      return trial;
+    std::optional<Trace> fitted = t;
+    if (!fit_saturated(planes, image, summary, pixels, &*fitted) || !plausible(*fitted, summary)) {
+      fitted.reset();
     }
-    if (fit_ok) return fitted;
+    if (std::optional<Trace> clipped = moments(true)) {
+      clipped->method = CentroidMethod::kSaturatedMoments;
+      if (fitted && fitted->flux > clipped->flux) {
+        clipped->flux = fitted->flux;
+        clipped->flux_sigma = fitted->flux_sigma;
+        clipped->peak_snr = fitted->peak_snr;
+      }
+      return *clipped;
+    }
+    if (fitted) return *fitted;
   }
-  Trace trial = t;
-  if (windowed_moments(planes, image, radius, &trial) && plausible(trial, summary)) return trial;
-  return t;
+  return moments(false).value_or(t);
 }
 
 Trace region_trace(const Planes& planes, const RegionSummary& summary,
