@@ -199,13 +199,13 @@ cv::Mat grid_map(const Background& background, const cv::Mat& grid) {
   return out;
 }
 
+}  // namespace
+
 double grid_median(const cv::Mat& grid) {
   std::vector<float> values(grid.begin<float>(), grid.end<float>());
   if (values.empty()) return 0;
   return upper_median_in_place(values);
 }
-
-}  // namespace
 
 double linear_from_code(double code, double full_scale_code, const Linearisation& linearisation) {
   if (!linearisation.response_curve.empty()) {

@@ -89,6 +89,8 @@ float noise_at(const Background& background, int x, int y);
 // One image row of the level / noise (image_size.width values).
 void level_row(const Background& background, int y, float* out);
 void noise_row(const Background& background, int y, float* out);
+// The upper median of a CV_32F grid (level_grid, noise_grid); 0 for an empty grid.
+double grid_median(const cv::Mat& grid);
 // Full-resolution maps (CV_32F), for tests and inspection.
 cv::Mat level_map(const Background& background);
 cv::Mat noise_map(const Background& background);

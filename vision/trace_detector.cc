@@ -7,7 +7,6 @@
 #include <string>
 #include <utility>
 
-#include "util/math.h"
 #include "vision/component_split.h"
 #include "vision/deblend.h"
 #include "vision/detector_planes.h"
@@ -45,9 +44,7 @@ void add_quantisation_noise(const LinearImage& image, Background* background) {
       noise = static_cast<float>(std::sqrt(noise * noise + q));
     }
   }
-  std::vector<float> noises(background->noise_grid.begin<float>(),
-                            background->noise_grid.end<float>());
-  background->median_noise = noises.empty() ? 0.0 : upper_median_in_place(noises);
+  background->median_noise = grid_median(background->noise_grid);
 }
 
 // The second background pass: the residual with everything above 3 sigma (and the flagged
@@ -65,9 +62,7 @@ Background refine_background(const LinearImage& image, const cv::Mat& flags,
   Background correction = estimate_background(residual, bright, options.background);
   detail::subtract_background(residual, correction, residual);
   correction.level_grid += first.level_grid;
-  std::vector<float> levels(correction.level_grid.begin<float>(),
-                            correction.level_grid.end<float>());
-  correction.median_level = upper_median_in_place(levels);
+  correction.median_level = grid_median(correction.level_grid);
   return correction;
 }
 
