@@ -63,6 +63,8 @@ Background refine_background(const LinearImage& image, const cv::Mat& flags,
   detail::subtract_background(residual, correction, residual);
   correction.level_grid += first.level_grid;
   correction.median_level = grid_median(correction.level_grid);
+  // Its noise replaces the first pass's, so it carries the rounding to codes as well.
+  add_quantisation_noise(image, &correction);
   return correction;
 }
 

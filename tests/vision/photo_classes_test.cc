@@ -38,8 +38,7 @@ cv::Mat noisy_photo(int width, int height, int bits, double sigma_dn, Level leve
   return out;
 }
 
-DetectionResult detect_stored(const cv::Mat& stored) {
-  DetectOptions options;
+DetectionResult detect_stored(const cv::Mat& stored, DetectOptions options = {}) {
   options.gain_e_per_dn = 1.0;
   return detect_traces(linearise(stored, {}, "photo"), options);
 }
@@ -70,6 +69,22 @@ TEST(Quantisation, EightBitScreenBelowOneCodeGivesNoTraces) {
   EXPECT_TRUE(result.refusal.empty());
   EXPECT_LE(result.traces.size(), 2u);
   EXPECT_GE(result.background.median_noise, std::sqrt(1.0 / 12.0));
+}
+
+TEST(Quantisation, TheSecondBackgroundPassKeepsTheRoundingNoise) {
+  // A flat 16.3 DN screen with 0.09 DN of noise reads 16 on ~99 % of the pixels and 17 on
+  // the rest (P(noise > 0.2 DN) = P(z > 2.2)): the measured, sigma-clipped scatter is near 0,
+  // so without the rounding's 1/12 DN^2 each 17 would be a trace of huge SNR. The second
+  // background pass (refine_background) replaces the first's noise and must keep it too;
+  // the bound on the count is the first pass's (EightBitScreenBelowOneCodeGivesNoTraces).
+  const cv::Mat stored = noisy_photo(
+      1000, 1000, 8, 0.09, [](int, int) { return 16.3; }, 12);
+  DetectOptions options;
+  options.refine_background = true;
+  const DetectionResult result = detect_stored(stored, options);
+  EXPECT_TRUE(result.refusal.empty());
+  EXPECT_GE(result.background.median_noise, std::sqrt(1.0 / 12.0));
+  EXPECT_LE(result.traces.size(), 2u);
 }
 
 TEST(Quantisation, EightBitFaintSpotsStillFound) {
