@@ -1,5 +1,6 @@
 #include "vision/png_structure.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -32,6 +33,10 @@ std::uint32_t big_endian(const unsigned char* p) {
          std::uint32_t{p[3]};
 }
 
+bool is_ascii_letter(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z');
+}
+
 }  // namespace
 
 bool is_png(const std::string& bytes) {
@@ -48,6 +53,9 @@ void check_png_structure(const std::string& bytes, const std::string& name) {
       throw InputError(located(name, place, "truncated PNG: the file ends before its IEND chunk"));
     const std::uint32_t length = big_endian(data + at);
     const std::string type = bytes.substr(at + 4, 4);
+    // Chunk types are 4 ASCII letters (PNG spec, 5.4); anything else is not quoted back.
+    if (!std::all_of(type.begin(), type.end(), is_ascii_letter))
+      throw InputError(located(name, place, "damaged PNG: no chunk type (4 ASCII letters) here"));
     if (length > bytes.size() - at - 12)
       throw InputError(
           located(name, place, "truncated PNG: chunk " + type + " runs past the end of the file"));

@@ -56,11 +56,22 @@ TEST(PngStructure, AChunkLengthPastTheEndIsRefused) {
   }
 }
 
+TEST(PngStructure, AChunkTypeNotOfLettersIsRefusedWithoutQuotingIt) {
+  // A terminal escape where IHDR's type should be: refused, and the message carries none of
+  // the file's bytes (the chunk's CRC is left as it was, so the type is what is checked).
+  std::string png = small_png();
+  png.replace(12, 4, "\x1b[2J");
+  const std::string message = refusal(png);
+  EXPECT_NE(message.find("no chunk type"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\x1b'), std::string::npos);
+}
+
 TEST(PngStructure, EveryTruncationAndRandomDamageIsRefusedWithoutCrashing) {
   // Every prefix of a small PNG short of the whole file ends before IEND. A changed byte in
-  // a chunk's type, data or CRC fails that CRC (a CRC-32 detects every burst of up to 32
-  // bits, PNG spec Annex D); one in a length runs past the end or moves the CRC check onto
-  // other bytes (a chance match, 2^-32 a trial, does not occur for this seed).
+  // a chunk's type is no letter or fails the CRC; one in its data or CRC fails the CRC (a
+  // CRC-32 detects every burst of up to 32 bits, PNG spec Annex D); one in a length runs
+  // past the end or moves the CRC check onto other bytes (a chance match, 2^-32 a trial,
+  // does not occur for this seed).
   const std::string png = small_png();
   for (std::size_t size = 0; size < png.size(); ++size) {
     EXPECT_NE(refusal(png.substr(0, size)), "") << size << " bytes";
